@@ -440,6 +440,7 @@ class PlanesResult:
     message: str = ""
     wall_s: float = 0.0
     sim_time: float = 0.0
+    settings: dict = field(default_factory=dict)  #: `run_settings`: version, h, k, l0, tolerances, budget
 
     @property
     def stable(self) -> list:
@@ -461,6 +462,7 @@ class PlanesResult:
             "tumbling": [[round(a, 5), round(b, 8), round(c, 8)] for a, b, c in self.tumbling],
             "wall_s": round(self.wall_s, 2),
             "sim_time": round(self.sim_time, 1),
+            **self.settings,
         }
 
     @classmethod
@@ -478,12 +480,15 @@ class PlanesResult:
             N=d["N"], A=d["A"], walls=d["walls"], hydrodynamics=d["hydrodynamics"], h=d["h"], budget=d["budget"],
             status=d["status"], planes=planes, runs=d["runs"], map_points=[tuple(x) for x in d["map_points"]],
             tumbling=[tuple(x) for x in d["tumbling"]], message=d.get("message", ""), wall_s=d.get("wall_s", 0.0),
-            sim_time=d.get("sim_time", 0.0),
+            sim_time=d.get("sim_time", 0.0), settings=settings_of(d),
         )  # fmt: skip
 
     def rows(self) -> list[dict]:
         """Rows of the shipped table (fibersim/data/planes.csv): one per plane, or one 'out'/'none' row."""
         base = {"N": self.N, "A": self.A, "walls": int(self.walls), "hydrodynamics": self.hydrodynamics}
+        st = self.settings
+        base.update({name: st.get(name, self.h if name == "h" else float("nan")) for name in FINDER_DEFAULTS})
+        base.update(budget=st.get("budget", self.budget), fibersim_version=st.get("fibersim_version", ""))
         if self.status != "ok" or not self.planes:
             nan = float("nan")
             return [dict(base, z_c=nan, error=nan, stability="", mode=nan, gamma=nan, status=self.status)]
@@ -505,6 +510,30 @@ class PlanesResult:
 # the finder
 
 
+#: the keyword arguments of `plane_finder` beyond the cell itself, with their defaults
+FINDER_DEFAULTS: dict[str, float] = {"h": 50.0, "k": 80.0, "l0": 1.01, "rtol": 1e-6, "atol": 1e-6}
+
+
+def run_settings(budget: str | Budget, **model_kw: float) -> dict:
+    """What a cell's result depends on besides (N, A, walls, level): fibersim version, h, k, l0, rtol, atol, budget."""
+    from . import __version__
+
+    unknown = set(model_kw) - set(FINDER_DEFAULTS)
+    if unknown:
+        raise ParameterError(f"unknown plane-finder setting(s) {sorted(unknown)}; allowed: {sorted(FINDER_DEFAULTS)}")
+    b = get_budget(budget)
+    values = {name: float(model_kw.get(name, default)) for name, default in FINDER_DEFAULTS.items()}
+    return {"fibersim_version": __version__, **values, "budget": b.name, "budget_fields": asdict(b)}
+
+
+SETTINGS_KEYS = ("fibersim_version", *FINDER_DEFAULTS, "budget", "budget_fields")
+
+
+def settings_of(d: dict) -> dict:
+    """The `run_settings` recorded in a cell's dict (written by `PlanesResult.to_dict`); {} if it has none."""
+    return {k: d[k] for k in SETTINGS_KEYS if k in d} if "fibersim_version" in d else {}
+
+
 def flip_time(N: int, z: float, h: float = 50.0) -> float:
     """Jeffery's time between flips, π (N + 1/N) / |γ̇(z)|, with γ̇ floored at its value 1 d from the centreline."""
     rate = max(abs(float(poiseuille_shear_rate(z, h))), float(poiseuille_shear_rate(h / 2 - 1.0, h)))
@@ -524,11 +553,11 @@ def plane_finder(
     walls: bool = True,
     hydrodynamics: str = "fts",
     budget: str | Budget = "standard",
-    h: float = 50.0,
-    k: float = 80.0,
-    l0: float = 1.01,
-    rtol: float = 1e-6,
-    atol: float = 1e-6,
+    h: float = FINDER_DEFAULTS["h"],
+    k: float = FINDER_DEFAULTS["k"],
+    l0: float = FINDER_DEFAULTS["l0"],
+    rtol: float = FINDER_DEFAULTS["rtol"],
+    atol: float = FINDER_DEFAULTS["atol"],
 ) -> Generator[list[RunSpec], list[RunResult], PlanesResult]:
     """The plane finder as a generator: yields batches of `RunSpec`, receives their `RunResult` (same order)."""
     b = get_budget(budget)
@@ -675,6 +704,7 @@ def plane_finder(
         map_points=[(p[0], p[1]) for p in pts], tumbling=tumbling, message=message,
         wall_s=sum(s.wall_s for s in _unique_segments(chains)),
         sim_time=sum(s.t_final - s.spec.time for s in _unique_segments(chains)),
+        settings=run_settings(b, h=h, k=k, l0=l0, rtol=rtol, atol=atol),
     )  # fmt: skip
 
 

@@ -14,6 +14,13 @@ finishes, and ``out.csv`` is rewritten atomically from all cell files after
 each. A rerun reads the folder and skips every finished cell, so an
 interrupted table resumes where it stopped and nothing finished is computed
 again.
+
+Each cell file records what its result depends on besides the cell
+(`fibersim.planes.run_settings`: fibersim version, h, k, l0, rtol, atol and
+the budget with all its fields), and so does every CSV row. A rerun reuses a
+cell only when these match (the version is recorded, not compared); a cell
+computed with other settings stops the run with a `ParameterError` naming the
+setting, its old and new value, so that two tables are never mixed.
 """
 
 from __future__ import annotations
@@ -30,7 +37,17 @@ from pathlib import Path
 import numpy as np
 
 from .model import ParameterError
-from .planes import Budget, PlanesResult, RunResult, RunSpec, execute_run, get_budget, plane_finder
+from .planes import (
+    Budget,
+    PlanesResult,
+    RunResult,
+    RunSpec,
+    execute_run,
+    get_budget,
+    plane_finder,
+    run_settings,
+    settings_of,
+)
 from .units import HYDRO_LEVELS
 
 
@@ -112,6 +129,30 @@ class TableStore:
     def has(self, cell: Cell) -> bool:
         return self.path(cell).is_file()
 
+    def check(self, cell: Cell, settings: dict) -> bool:
+        """True if the cell is on disk and was computed with ``settings``; `ParameterError` if with others."""
+        if not self.has(cell):
+            return False
+        stored = settings_of(json.loads(self.path(cell).read_text()))
+        where = f"{self.path(cell)} (cell {cell.label()})"
+        if not stored:
+            raise ParameterError(
+                f"{where} records no settings (h, k, l0, tolerances, budget), so it cannot be reused safely; "
+                "delete it or give another --out"
+            )
+        for name, value in settings.items():
+            if name != "fibersim_version" and stored.get(name) != value:
+                old, new = stored.get(name), value
+                if name == "budget_fields":
+                    diff = sorted(f for f in value if (stored.get(name) or {}).get(f) != value[f])
+                    old = {f: (stored.get(name) or {}).get(f) for f in diff}
+                    new = {f: value[f] for f in diff}
+                raise ParameterError(
+                    f"{where} was computed with {name} = {old}, this run asks for {new}; a table is never "
+                    "mixed from cells with different settings: give another --out (or delete the cell file)"
+                )
+        return True
+
     def read(self, cell: Cell) -> PlanesResult:
         return PlanesResult.from_dict(json.loads(self.path(cell).read_text()))
 
@@ -172,8 +213,12 @@ def run_table(
     a budget per cell (default ``budget``).
     """
     store = TableStore(out, cells_dir)
-    todo = [c for c in cells if not store.has(c)]
     get_budget(budget)
+
+    def budget_of(cell: Cell) -> str | Budget:
+        return budget_for(cell) if budget_for is not None else budget
+
+    todo = [c for c in cells if not store.check(c, run_settings(budget_of(c), **model_kw))]
     if workers is not None and workers < 1:
         raise ParameterError(f"--workers {workers} must be at least 1")
     bar = None
@@ -183,8 +228,7 @@ def run_table(
         bar = tqdm(total=len(cells), initial=len(cells) - len(todo), desc="cells", unit="cell")
 
     def make_gen(cell):
-        b = budget_for(cell) if budget_for is not None else budget
-        return plane_finder(cell.N, cell.A, cell.walls, cell.hydrodynamics, budget=b, **model_kw)
+        return plane_finder(cell.N, cell.A, cell.walls, cell.hydrodynamics, budget=budget_of(cell), **model_kw)
 
     def finish(cell: Cell, result: PlanesResult) -> None:
         store.write(cell, result)

@@ -3,7 +3,8 @@
 CSV columns (`COLUMNS`): ``N, A, walls (0/1), hydrodynamics, z_c, error,
 stability ('stable'/'unstable'/''), mode (1/2/3 or empty), gamma, status``
 with status 'ok' for a plane, 'out' for "no plane: fibers leave the channel
-range" and 'none' if nothing was found.
+range" and 'none' if nothing was found; then what each row was computed
+with (`SETTINGS_COLUMNS`): ``h, k, l0, rtol, atol, budget, fibersim_version``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,9 @@ import math
 
 import pandas as pd
 
-COLUMNS = ["N", "A", "walls", "hydrodynamics", "z_c", "error", "stability", "mode", "gamma", "status"]
+RESULT_COLUMNS = ["N", "A", "walls", "hydrodynamics", "z_c", "error", "stability", "mode", "gamma", "status"]
+SETTINGS_COLUMNS = ["h", "k", "l0", "rtol", "atol", "budget", "fibersim_version"]
+COLUMNS = RESULT_COLUMNS + SETTINGS_COLUMNS
 
 
 def results_to_frame(results) -> pd.DataFrame:

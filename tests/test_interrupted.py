@@ -254,12 +254,6 @@ def test_resume_with_the_same_parameters_reuses_every_cell(tmp_path):
     assert r1.calls > 0 and r2.calls == 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sweeps.TableStore (issue 3): a cell file is found by N, A, walls and level only (N10_A0.5_walls_fts.json), "
-    "so resuming a table with another h, k, l0, tolerance or budget silently reuses the cells computed with the "
-    "old values (the file records h and budget but they are not checked)",
-)
 @pytest.mark.parametrize("changed", [{"h": 40.0}, {"budget": "standard"}, {"k": 40.0}])
 def test_resume_with_other_parameters_does_not_mix_old_cells(tmp_path, changed):
     out = tmp_path / "t.csv"

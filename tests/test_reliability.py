@@ -394,11 +394,6 @@ def test_the_cli_run_file_carries_version_and_parameters(tmp_path, capsys):
     assert (ds.attrs["N"], ds.attrs["A"], ds.attrs["z0"], ds.attrs["h"], ds.attrs["walls"]) == (5, 1.5, 8.0, 30.0, 0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sweeps/tables (issue 3): a table's CSV holds neither fibersim_version nor h, k, l0, rtol, atol or the "
-    "budget, and its cell files hold h and budget but not the version, k, l0 or the tolerances",
-)
 def test_every_table_file_carries_version_and_parameters(tmp_path):
     from fibersim.planes import SyntheticMap
     from fibersim.sweeps import Cell, run_table

@@ -196,7 +196,8 @@ def test_table_cli_resumes_and_prints_layout(tmp_path, capsys):
     run_table(CELLS, out, budget="quick", scheduler="sync", runner=runner(), progress=False)
     before = out.read_text()
     # every cell is on disk: the CLI computes nothing and prints the paper's layout
-    assert main(["table", "--N", "10", "--A", "0.2", "1", "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    args = ["table", "--N", "10", "--A", "0.2", "1", "--out", str(out), "--quiet", "--workers", "1"]
+    assert main([*args, "--budget", "quick"]) == 0
     text = capsys.readouterr().out
     assert "| N \\ A | 0.2 | 1 |" in text
     cells = re.findall(r"([0-9.]+) ± ([0-9.]+)", text)
@@ -204,3 +205,7 @@ def test_table_cli_resumes_and_prints_layout(tmp_path, capsys):
     assert out.read_text() == before
     df = pd.read_csv(out)
     assert len(df) == 3
+    # the same table asked for with another budget is refused, naming the setting and both values
+    assert main([*args, "--budget", "standard"]) == 2
+    err = capsys.readouterr().err
+    assert "budget = quick" in err and "standard" in err and "another --out" in err and "Traceback" not in err
