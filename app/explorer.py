@@ -918,6 +918,23 @@ class Explorer(pn.viewable.Viewer):
         if self._worker is not None and self._worker is not threading.current_thread():
             self._worker.join(timeout=2.0)
         self._runs = [None, None]
+        self._forget_links()
+
+    def _forget_links(self) -> None:
+        """Drop this view's widgets from Panel's process-wide link registry.
+
+        ``panel.links.Callback.registry`` is a WeakKeyDictionary whose values (an
+        EditableFloatSlider's slider → text-input jslink) refer back to their key,
+        so the entries of a closed session would never be freed, and with them
+        the whole session (its explorer, plots and document).
+        """
+        from panel.links import Callback
+
+        if self._view is None:
+            return
+        mine = {id(o) for o in self._view.select()}
+        for key in [k for k in list(Callback.registry.keys()) if id(k) in mine]:
+            Callback.registry.pop(key, None)
 
 
 class _SessionTick:

@@ -11,6 +11,8 @@ session's ``model`` stream.
 
 from __future__ import annotations
 
+import inspect
+import weakref
 from functools import partial
 
 import holoviews as hv
@@ -41,10 +43,28 @@ def _empty(proto):
 
 
 # ---------------------------------------------------------------------- hooks (static decorations)
+# A hook lives in HoloViews' process-wide option store (Store.custom_options) as long as its element, and the
+# element as long as the session's plots: a hook holding the session's Pipe (or the explorer) strongly would
+# keep every closed session alive. Hooks therefore hold their pipe and callback weakly.
+def _weak_data(pipe: hv.streams.Pipe):
+    """A function giving ``pipe.data``, or None once the pipe (its session) is gone."""
+    ref = weakref.ref(pipe)
+
+    def data():
+        p = ref()
+        return None if p is None else p.data
+
+    return data
+
+
 def walls_hook(pipe: hv.streams.Pipe, h: float):
     """Walls as grey bands, or without walls the v0 = 0 planes as dashed lines; follows ``pipe.data['walls']``."""
+    pipe_data = _weak_data(pipe)
 
     def hook(plot, element):
+        data = pipe_data()
+        if data is None:
+            return
         marks = plot.handles.get("fs_walls")
         if marks is None:
             marks = [
@@ -56,7 +76,7 @@ def walls_hook(pipe: hv.streams.Pipe, h: float):
             for m in marks:
                 plot.state.add_layout(m)
             plot.handles["fs_walls"] = marks
-        walls = bool(pipe.data.get("walls"))
+        walls = bool(data.get("walls"))
         for m, on in zip(marks, (walls, walls, not walls, not walls), strict=True):
             if m.visible != on:
                 m.visible = on
@@ -85,15 +105,19 @@ def profile_hook(h: float):
 
 def zc_hook(model: hv.streams.Pipe, planes: tables.Planes):
     """The known z_c for the current parameters as horizontal lines: dashed (shipped table), dotted (paper)."""
+    model_data = _weak_data(model)
 
     def hook(plot, element):
+        data = model_data()
+        if data is None:
+            return
         spans = plot.handles.get("fs_zc")
         if spans is None:
             spans = [Span(dimension="width", line_width=1.5, visible=False) for _ in range(6)]
             for s in spans:
                 plot.state.add_layout(s)
             plot.handles["fs_zc"] = spans
-        lines = known_planes(model.data, planes)
+        lines = known_planes(data, planes)
         for i, s in enumerate(spans):
             if i < len(lines):
                 z, colour, dash = lines[i]
@@ -120,10 +144,14 @@ def known_planes(data: dict, planes: tables.Planes) -> list[tuple[float, str, st
 
 def jeffery_hook(model: hv.streams.Pipe, h: float):
     """Jeffery's 1/τ(z_f) for a spheroid of aspect ratio N, updated when N changes."""
+    model_data = _weak_data(model)
 
     def hook(plot, element):
+        data = model_data()
+        if data is None:
+            return
         z = np.linspace(0.5, h / 2 - 0.5, 80)
-        f = jeffery_frequency(poiseuille_shear_rate(z, h), model.data["N"])
+        f = jeffery_frequency(poiseuille_shear_rate(z, h), data["N"])
         src = plot.handles.get("fs_jeffery")
         if src is None:
             src = ColumnDataSource({"x": z, "y": f})
@@ -133,10 +161,10 @@ def jeffery_hook(model: hv.streams.Pipe, h: float):
             plot.state.legend.location = "top_right"
             plot.state.legend.background_fill_alpha = 0.6
             plot.handles["fs_jeffery"] = src
-            plot.handles["fs_jeffery_N"] = model.data["N"]
-        elif plot.handles["fs_jeffery_N"] != model.data["N"]:
+            plot.handles["fs_jeffery_N"] = data["N"]
+        elif plot.handles["fs_jeffery_N"] != data["N"]:
             src.data = {"x": z, "y": f}
-            plot.handles["fs_jeffery_N"] = model.data["N"]
+            plot.handles["fs_jeffery_N"] = data["N"]
 
     return hook
 
@@ -145,11 +173,18 @@ def phase_hook(model: hv.streams.Pipe, planes: tables.Planes, h: float, on_new_m
     """The Γ diagram's background: mode regions and boundaries, the paper's points, the shipped z_c(A) curves.
 
     The shipped curves are replaced when ``N`` or the level changes; ``on_new_models()`` is then called
-    (the document must recompute its model graph).
+    (the document must recompute its model graph; a bound method is held weakly).
     """
+    model_data = _weak_data(model)
+    if inspect.ismethod(on_new_models):
+        on_new_models = weakref.WeakMethod(on_new_models)
+    elif on_new_models is not None:
+        on_new_models = (lambda f: lambda: f)(on_new_models)
 
     def hook(plot, element):
-        data = model.data
+        data = model_data()
+        if data is None:
+            return
         key = (data["N"], data["hydrodynamics"])
         fig = plot.state
         if "fs_phase_static" not in plot.handles:
@@ -199,8 +234,9 @@ def phase_hook(model: hv.streams.Pipe, planes: tables.Planes, h: float, on_new_m
                     rs.append(fig.scatter(a_out, np.zeros(len(out)), size=9, marker="inverted_triangle", color=colour))
             plot.handles["fs_phase_table"] = rs
             plot.handles["fs_phase_key"] = key
-            if on_new_models is not None:
-                on_new_models()
+            callback = None if on_new_models is None else on_new_models()
+            if callback is not None:
+                callback()
 
     return hook
 

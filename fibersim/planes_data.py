@@ -18,16 +18,6 @@ from importlib import resources
 
 import pandas as pd
 
-#: Γ0 for N = 10 with walls: between A = 0.38 (mode 1, Γ = 42.15) and A = 0.25 (mode 2, Γ = 53.90).
-#: The paper: 36 ≤ Γ0 ≤ 42. (N = 5: 162–349; N = 20: 5.1–9.1; see thresholds.json.)
-GAMMA0 = 48.0
-GAMMA0_RANGE = (42.15, 53.90)
-#: Γ1 for N = 10 with walls: between the most bent regular plane (A = 0.025, z_c = 17.32, Γ = 307.2)
-#: and the least bent irregular one (A = 0.025, z_c = 11.53, Γ = 538.7). The paper: 260 < Γ1 < 298.
-GAMMA1 = 423.0
-GAMMA1_RANGE = (307.22, 538.72)
-
-
 def _data(name: str):
     return resources.files("fibersim").joinpath("data", name)
 
@@ -57,3 +47,15 @@ def load_thresholds() -> dict:
     """Γ0/Γ1 brackets per N and the timing of the table run, as computed by scripts/make_tables.py."""
     with _data("thresholds.json").open("r", encoding="utf-8") as f:
         return json.load(f)
+
+
+def _n10(name: str) -> tuple[float, tuple[float, float]]:
+    t = load_thresholds()["thresholds"]["10"][name]
+    return float(t["estimate"]), (float(t["lo"]), float(t["hi"]))
+
+
+#: Γ0 and Γ1 for N = 10 with walls, read from the shipped thresholds.json (`fibersim.planes.estimate_thresholds`
+#: over the shipped table: the cut in Γ misclassifying the fewest stable planes; the range is the pair of measured
+#: Γ around it). The paper: 36 ≤ Γ0 ≤ 42 and 260 < Γ1 < 298.
+GAMMA0, GAMMA0_RANGE = _n10("gamma0")
+GAMMA1, GAMMA1_RANGE = _n10("gamma1")

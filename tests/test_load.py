@@ -62,7 +62,12 @@ PROBE = textwrap.dedent(
 
     def snapshot():
         from app.explorer import Explorer
+        from panel.io.state import state
+        gc.collect()
         objs = gc.get_objects()
+        # Panel's own process-wide timer (state._cleanup_busy_counter every 10 s, started by the first busy
+        # event, never stopped, session_scoped=False) is not a session's and is reported apart
+        panel_timer = state._busy_cleanup_scheduled
         explorers = [o for o in objs if isinstance(o, Explorer)]
         sessions = [
             o for o in objs if isinstance(o, ServerSession) and not o.destroyed
@@ -72,7 +77,13 @@ PROBE = textwrap.dedent(
             "threads": sorted(t.name for t in threading.enumerate() if t.name.startswith("fibersim")),
             "explorers": len(explorers),
             "active": sum(bool(e.active) for e in explorers),
-            "callbacks": sum(1 for o in objs if isinstance(o, PeriodicCallback) and o.running),
+            "callbacks": sum(
+                1 for o in objs if isinstance(o, PeriodicCallback) and o.running and o is not panel_timer
+            ),
+            "callback_names": sorted(
+                getattr(o.callback, "__qualname__", repr(o.callback)) + "@" + str(o.period)
+                for o in objs if isinstance(o, PeriodicCallback) and o.running
+            ),
             "sessions": [
                 [s.connection_count, s.expiration_blocked_count, int(s.milliseconds_since_last_unsubscribe)]
                 for s in sessions
@@ -239,7 +250,8 @@ def load(tmp_path_factory):
         while time.monotonic() - t_close < 20:
             snap = server.probe()
             after.append((time.monotonic() - t_close, snap))
-            if not snap["threads"] and snap["active"] == 0 and snap["callbacks"] == 0 and not snap["sessions"]:
+            quiet = not snap["threads"] and snap["active"] == 0 and snap["callbacks"] == 0
+            if quiet and not snap["sessions"] and snap["explorers"] == 0:
                 break
             time.sleep(1.0)
         rec["after"] = after
@@ -295,16 +307,14 @@ def test_pending_callbacks_do_not_pile_up_during_the_load(load):
     assert max(blocked) < 20, f"pending locked callbacks per session over the load: {blocked}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 4: after the 8 sessions close, the app's own workers and callbacks stop (back-pressure fixed "
-    "the piled-up refreshes that kept sessions alive), but one periodic callback is still counted as running "
-    "20 s later, probably Panel's process-wide busy-cleanup timer (panel.io.state._busy_cleanup_scheduled); "
-    "to be told apart from the app's callbacks before this can pass",
-)
 def test_nothing_is_left_running_after_the_sessions_close(load):
     assert all(load["closed_threads"])
     t, snap = load["after"][-1]
     assert snap["threads"] == [] and snap["active"] == 0 and snap["callbacks"] == 0, (t, snap)
     assert snap["sessions"] == [], snap
+    # nothing of a closed session survives a garbage collection (a hook in HoloViews' option store or an entry
+    # in Panel's link registry once kept every explorer, its plots and its document)
+    assert snap["explorers"] == 0, (t, snap)
+    # what still runs is Panel's own process-wide timer, if anything
+    assert set(snap["callback_names"]) <= {"_state._cleanup_busy_counter@10000"}, snap["callback_names"]
     assert load["cpu_after"] < 15.0, f"the idle server still uses {load['cpu_after']:.0f} % CPU"

@@ -23,7 +23,7 @@ from fibersim.planes import (
     find_zeros,
     irregularity,
 )
-from fibersim.tables import COLUMNS, assign_modes, compare_with_paper, format_cell, format_value, paper_layout
+from fibersim.tables import COLUMNS, RESULT_COLUMNS, assign_modes, compare_with_paper, format_cell, format_value, paper_layout
 
 
 def two_planes(z):
@@ -203,7 +203,7 @@ def _toy_frame():
         (10, 2.0, 0, None, None, "", None, None, "out"),
         (10, 0.05, 0, 21.8, 0.1, "stable", 2, 64, "ok"),
     ]
-    df = pd.DataFrame([dict(zip(cols, r, strict=True), hydrodynamics="fts") for r in rows])[COLUMNS]
+    df = pd.DataFrame([dict(zip(cols, r, strict=True), hydrodynamics="fts") for r in rows])[RESULT_COLUMNS]
     df["mode"] = pd.to_numeric(df["mode"]).astype("Int64")
     return df
 
@@ -250,6 +250,9 @@ def test_shipped_planes_table():
 
     df = load_planes()
     assert list(df.columns) == COLUMNS
+    # every row says what it was computed with (a table is never a mix of settings)
+    assert df["fibersim_version"].notna().all() and df["budget"].notna().all()
+    assert (df[["h", "k", "l0", "rtol", "atol"]].to_numpy() == [50.0, 80.0, 1.01, 1e-6, 1e-6]).all()
     assert set(df["status"]) <= {"ok", "out", "none"}
     assert set(df["walls"]) <= {0, 1}
     ok = df[df["status"] == "ok"]
