@@ -18,6 +18,7 @@ from importlib import resources
 
 import pandas as pd
 
+
 def _data(name: str):
     return resources.files("fibersim").joinpath("data", name)
 

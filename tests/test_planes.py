@@ -23,7 +23,15 @@ from fibersim.planes import (
     find_zeros,
     irregularity,
 )
-from fibersim.tables import COLUMNS, RESULT_COLUMNS, assign_modes, compare_with_paper, format_cell, format_value, paper_layout
+from fibersim.tables import (
+    COLUMNS,
+    RESULT_COLUMNS,
+    assign_modes,
+    compare_with_paper,
+    format_cell,
+    format_value,
+    paper_layout,
+)
 
 
 def two_planes(z):
