@@ -13,12 +13,18 @@ Following Durlofsky, Brady & Bossis (1987), the resistance matrix is
   ``R_2B,∞`` the inverse of the same pair's free-space far-field grand
   mobility, switched off smoothly with the gap ``ξ = r/a − 2``;
 * ``R_wall,lub`` the sphere–wall near-field correction on the translational
-  block (Brenner / Goldman–Cox–Brenner minus the Rotne–Prager–Blake self term).
+  block (Brenner / Goldman–Cox–Brenner minus what the far field gives a lone
+  bead there, `wall_lubrication`).
+
+With walls, every block of G carries both walls' images (`fibersim.wall_images`:
+the monopole's of `fibersim.rpy` and those of the torque, rotation, stresslet
+and strain couplings), so far from contact this level is the far-field FTS
+level with all wall images; `fts` has the monopole's only.
 
 With per-bead unknowns ``V = (U − u∞, Ω − ω∞)`` and ``R_SD [V; −E∞] = [F; 0; −S]``,
 the beads move with ``V = R_VV⁻¹ ([F; 0] + R_VE E∞)``: the bead mobility is the
 translational block of ``R_VV⁻¹``. Far apart (every pair beyond the cut-off,
-beads away from the walls) this is exactly the ``fts`` level.
+beads away from the walls) and without walls this is exactly the ``fts`` level.
 
 Ordering inside this module is bead-major: bead i owns rows 11 i … 11 i + 10 =
 (U 3, Ω 3, E 5), the strain in the 5-basis of `fibersim.stresslets`.
@@ -33,6 +39,7 @@ from . import lubrication as lub
 from .rpy import translational_mobility
 from .stresslets import _basis_projections, stresslet_pair
 from .units import BEAD_RADIUS, VISCOSITY
+from .wall_images import add_wall_images, wall_image_block
 
 _A = BEAD_RADIUS
 _PE = np.pi * VISCOSITY
@@ -96,7 +103,8 @@ def _rotation_blocks(rx: float, ry: float, rz: float, of: np.ndarray, ot: np.nda
 def grand_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """Far-field grand mobility G (11N, 11N), bead-major, ``[U−u∞; Ω−ω∞; E∞] = G [F; T; S]``.
 
-    Symmetric positive definite. Only the translational block carries wall images.
+    Symmetric positive definite. With ``walls`` every block carries both walls' images (`fibersim.rpy` for
+    U ← F, `fibersim.wall_images` for the rest).
     """
     n = pos.shape[0]
     g = np.zeros((11 * n, 11 * n))
@@ -136,6 +144,8 @@ def grand_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             for m in range(5):
                 for k in range(5):
                     g[bi + 6 + m, bj + 6 + k] = -es[m, k]
+    if walls:
+        add_wall_images(pos, h, g, True)
     return g
 
 
@@ -180,12 +190,54 @@ def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
                         for m in range(11):
                             res[op + k, oq + m] -= w * r2[11 * p + k, 11 * q + m]
     if walls:
-        wl = np.zeros((3, 3))
+        wl = np.zeros(3)
         for i in range(n):
-            lub.wall_lubrication_resistance_nb(pos[i, 2], h, _A, VISCOSITY, wl)
+            wall_lubrication(pos[i, 2], h, wl)
             for p in range(3):
-                res[11 * i + p, 11 * i + p] += wl[p, p]
+                res[11 * i + p, 11 * i + p] += wl[p]
     return res
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _far_field_wall_resistance(z: float, out: np.ndarray) -> None:
+    """Diagonal of the translational block of a lone bead's far-field resistance at height z above one wall.
+
+    The inverse of its 11 × 11 grand mobility with the wall's self images (`fibersim.wall_images`): what the
+    far-field part of R_SD already holds for that bead, and what the exact sphere–wall resistance replaces.
+    """
+    g = np.zeros((11, 11))
+    wall_image_block(0.0, 0.0, z, z, g)
+    for p in range(3):
+        g[p, p] += 1.0 / (6.0 * _PE * _A)
+        g[3 + p, 3 + p] += OT_SELF
+    for m in range(5):
+        g[6 + m, 6 + m] += ES_SELF_POS
+    r = np.linalg.inv(g)
+    for p in range(3):
+        out[p] = r[p, p]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
+    """Sphere–wall lubrication (3,) for the translational diagonal of R_SD: both walls, exact − far field.
+
+    For each wall within ``lub.WALL_EPS_OFF`` radii of gap: ``w(ε) [6πηa λ_exact(ε) − R_far(z)]`` with
+    Brenner's perpendicular and the Goldman–Cox–Brenner parallel factors (`fibersim.lubrication`), ``R_far``
+    the lone bead's far-field resistance with all its self images, ``w`` the smooth switch-off.
+    """
+    out[:] = 0.0
+    far = np.zeros(3)
+    c = 6.0 * _PE * _A
+    for d in (z, h - z):
+        eps = max(d / _A - 1.0, lub.XI_MIN)
+        w = lub.smooth_cutoff(eps, lub.WALL_EPS_ON, lub.WALL_EPS_OFF)
+        if w == 0.0:
+            continue
+        _far_field_wall_resistance(max(d, _A * (1.0 + lub.XI_MIN)), far)
+        par = c * lub.wall_parallel_approx(eps)
+        out[0] += w * (par - far[0])
+        out[1] += w * (par - far[1])
+        out[2] += w * (c * lub.wall_perpendicular_exact(eps) - far[2])
 
 
 @nb.njit(cache=True, error_model="numpy")

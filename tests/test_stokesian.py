@@ -26,12 +26,35 @@ def test_grand_mobility_is_symmetric_positive_definite_with_overlaps():
         assert np.linalg.eigvalsh(g).min() > 0
 
 
-def test_sd_equals_fts_when_beads_are_far_apart():
-    pos = np.array([[0.0, 0, 10.0], [3.5, 0, 11.0], [7.0, 0.5, 12.0], [10.5, 0.0, 10.0]])
-    m_sd, u_sd = sd_mobility_and_ambient(pos, True, H, FLOW)
-    m_fts, u_fts = mobility_and_ambient(pos, 2, True, H, FLOW)
+FAR_APART = np.array([[0.0, 0, 10.0], [3.5, 0, 11.0], [7.0, 0.5, 12.0], [10.5, 0.0, 10.0]])
+
+
+def test_sd_equals_fts_when_beads_are_far_apart_without_walls():
+    m_sd, u_sd = sd_mobility_and_ambient(FAR_APART, False, H, FLOW)
+    m_fts, u_fts = mobility_and_ambient(FAR_APART, 2, False, H, FLOW)
     np.testing.assert_allclose(m_sd, m_fts, atol=1e-14)
     np.testing.assert_allclose(u_sd, u_fts, atol=1e-14)
+
+
+def test_sd_far_from_contact_is_the_far_field_level_with_every_wall_image():
+    """With walls the sd level's far field has the images of all couplings; fts has the monopole's only."""
+    pos = FAR_APART
+    n = len(pos)
+    m_sd, u_sd = sd_mobility_and_ambient(pos, True, H, FLOW)
+    g = grand_mobility(pos, True, H)
+    u_idx = np.array([11 * i + p for i in range(n) for p in range(3)])
+    e_idx = np.array([11 * i + 6 + m for i in range(n) for m in range(5)])
+    g_es_inv = np.linalg.inv(g[np.ix_(e_idx, e_idx)])
+    m_far = g[np.ix_(u_idx, u_idx)] - g[np.ix_(u_idx, e_idx)] @ g_es_inv @ g[np.ix_(e_idx, u_idx)]
+    e_inf = np.zeros(5 * n)
+    e_inf[3::5] = (FLOW[1] + 2 * FLOW[2] * pos[:, 2]) / np.sqrt(2)
+    u_inf = np.zeros(3 * n)
+    u_inf[0::3] = FLOW[0] + FLOW[1] * pos[:, 2] + FLOW[2] * pos[:, 2] ** 2 + a**2 / 3 * FLOW[2]
+    np.testing.assert_allclose(m_sd, m_far, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(u_sd, u_inf + g[np.ix_(u_idx, e_idx)] @ g_es_inv @ e_inf, rtol=1e-10, atol=1e-13)
+    # and the stresslet images matter here: fts differs from it at the 1e-4 level
+    m_fts, _ = mobility_and_ambient(pos, 2, True, H, FLOW)
+    assert 1e-6 < np.abs(m_fts - m_sd).max() / np.abs(m_sd).max() < 1e-2
 
 
 @pytest.mark.parametrize("xi", [0.02, 0.1, 0.5])
