@@ -133,7 +133,10 @@ def main() -> int:
     ap.add_argument("--limit", type=int, default=None, help="compute at most this many cells of the priority list")
     ap.add_argument("--only-post", action="store_true", help="only rebuild the derived files from the cell files")
     ap.add_argument(
-        "--docs", default=str(ROOT / "docs" / "planes.md"), help="Markdown file whose generated section is updated"
+        "--docs",
+        nargs="+",
+        default=[str(ROOT / "docs" / "planes.md"), str(ROOT / "docs" / "validation.md")],
+        help="Markdown files whose generated section is updated",
     )
     args = ap.parse_args()
     stamp_legacy_cells()
@@ -147,7 +150,8 @@ def main() -> int:
                                                          flush=True),
         )  # fmt: skip
     post_process()
-    update_docs(Path(args.docs))
+    for doc in args.docs:
+        update_docs(Path(doc))
     return 0
 
 
@@ -165,7 +169,7 @@ def report() -> str:
     df = read_csv(OUT)
     store = TableStore(OUT, CELLS)
     results = store.results()
-    lines = ["### N = 10 with walls against the paper (model.md §6)", ""]
+    lines = ["### N = 10 with walls against the paper (model.md §6), the shipped `fts` table", ""]
     cmp = compare_with_paper(df)
     lines += [
         "| A | paper z_c | ours z_c | rel. error | within max(bar, 3 %) | Γ (ours) | mode |",
