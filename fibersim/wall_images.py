@@ -49,7 +49,7 @@ def add_wall_images(pos: np.ndarray, h: float, g: np.ndarray, skip_translation: 
     bot = np.empty((11, 11))
     top = np.empty((11, 11))
     for i in range(n):
-        for j in range(n):
+        for j in range(i, n):  # the image couplings are reciprocal: block (j, i) is block (i, j) transposed
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
             wall_image_block(dx, dy, pos[i, 2], pos[j, 2], bot)
@@ -58,4 +58,7 @@ def add_wall_images(pos: np.ndarray, h: float, g: np.ndarray, skip_translation: 
                 for q in range(11):
                     if skip_translation and p < 3 and q < 3:
                         continue
-                    g[11 * i + p, 11 * j + q] += bot[p, q] + MIRROR[p] * MIRROR[q] * top[p, q]
+                    v = bot[p, q] + MIRROR[p] * MIRROR[q] * top[p, q]
+                    g[11 * i + p, 11 * j + q] += v
+                    if j != i:
+                        g[11 * j + q, 11 * i + p] += v
