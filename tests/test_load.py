@@ -63,26 +63,28 @@ PROBE = textwrap.dedent(
     def snapshot():
         from app.explorer import Explorer
         from panel.io.state import state
-        gc.collect()
-        objs = gc.get_objects()
+        if "gc" in curdoc().session_context.request.arguments:
+            gc.collect()  # only after the load: a full collection pauses the event loop
         # Panel's own process-wide timer (state._cleanup_busy_counter every 10 s, started by the first busy
         # event, never stopped, session_scoped=False) is not a session's and is reported apart
         panel_timer = state._busy_cleanup_scheduled
-        explorers = [o for o in objs if isinstance(o, Explorer)]
-        sessions = [
-            o for o in objs if isinstance(o, ServerSession) and not o.destroyed
-            and not any(getattr(r, "name", None) == "probe" for r in o.document.roots)
-        ]
+        explorers, sessions, running = [], [], []
+        for o in gc.get_objects():  # one pass, exact types: the walk holds the event loop (~0.1 s)
+            t = type(o)
+            if t is Explorer:
+                explorers.append(o)
+            elif t is ServerSession:
+                if not o.destroyed and not any(getattr(r, "name", None) == "probe" for r in o.document.roots):
+                    sessions.append(o)
+            elif t is PeriodicCallback and o.running:
+                running.append(o)
         return {{
             "threads": sorted(t.name for t in threading.enumerate() if t.name.startswith("fibersim")),
             "explorers": len(explorers),
             "active": sum(bool(e.active) for e in explorers),
-            "callbacks": sum(
-                1 for o in objs if isinstance(o, PeriodicCallback) and o.running and o is not panel_timer
-            ),
+            "callbacks": sum(1 for o in running if o is not panel_timer),
             "callback_names": sorted(
-                getattr(o.callback, "__qualname__", repr(o.callback)) + "@" + str(o.period)
-                for o in objs if isinstance(o, PeriodicCallback) and o.running
+                getattr(o.callback, "__qualname__", repr(o.callback)) + "@" + str(o.period) for o in running
             ),
             "sessions": [
                 [s.connection_count, s.expiration_blocked_count, int(s.milliseconds_since_last_unsubscribe)]
@@ -98,6 +100,25 @@ PROBE = textwrap.dedent(
         }}
 
     curdoc().add_root(Div(text=json.dumps(snapshot()), name="probe"))
+    """
+)
+
+
+#: GET ``url`` every 0.25 s for ``seconds``; print "elapsed latency" (or "elapsed error") per request
+PINGER = textwrap.dedent(
+    """
+    import sys, time, urllib.request
+    url, seconds = sys.argv[1], float(sys.argv[2])
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        t = time.perf_counter()
+        try:
+            with urllib.request.urlopen(url, timeout=30) as r:
+                r.read()
+            print(f"{time.monotonic() - t0:.2f} {time.perf_counter() - t:.4f}", flush=True)
+        except OSError:
+            print(f"{time.monotonic() - t0:.2f} error", flush=True)
+        time.sleep(0.25)
     """
 )
 
@@ -141,10 +162,11 @@ class Server:
             r.read()
             return r.status, time.perf_counter() - t0
 
-    def probe(self) -> dict:
+    def probe(self, collect: bool = False) -> dict:
+        """The probe's snapshot; ``collect``: after a garbage collection in the server (not during the load)."""
         from bokeh.client import pull_session
 
-        s = pull_session(url=self.url + "/probe")
+        s = pull_session(url=self.url + "/probe", arguments={"gc": "1"} if collect else None)
         try:
             return json.loads(next(m.text for m in s.document.models if getattr(m, "name", None) == "probe"))
         finally:
@@ -218,19 +240,11 @@ def load(tmp_path_factory):
         for c in clients:
             c.click("play")
 
-        stop = threading.Event()
-
-        def measure_latency():
-            while not stop.is_set():
-                try:
-                    rec["latency"].append(server.get("/")[1])
-                except OSError as exc:
-                    rec["latency"].append(float("inf"))
-                    rec.setdefault("http_errors", []).append(repr(exc))
-                stop.wait(0.25)
-
-        lat = threading.Thread(target=measure_latency, daemon=True)
-        lat.start()
+        # HTTP latency is timed from a process of its own: this one runs the 8 clients' event loops, and their
+        # share of its interpreter lock would otherwise count as the server's latency
+        pinger = subprocess.Popen(
+            [sys.executable, "-c", PINGER, server.url + "/", str(LOAD_S)], stdout=subprocess.PIPE, text=True
+        )
         t0 = time.monotonic()
         while (elapsed := time.monotonic() - t0) < LOAD_S:
             rec["rss"].append((elapsed, server.ps.memory_info().rss))
@@ -238,8 +252,15 @@ def load(tmp_path_factory):
             if len(rec["probes"]) < 3 and elapsed > LOAD_S * (len(rec["probes"]) + 1) / 4:
                 rec["probes"].append((elapsed, server.probe()))
             time.sleep(1.0)
-        stop.set()
-        lat.join(timeout=30)
+        out, _ = pinger.communicate(timeout=60)
+        for line in out.splitlines():
+            at, value = line.split()
+            if value == "error":
+                rec["latency"].append(float("inf"))
+                rec.setdefault("http_errors", []).append(f"GET / failed at {at} s")
+            else:
+                rec["latency"].append(float(value))
+                rec.setdefault("latency_at", []).append((float(at), float(value)))
         rec["connected"] = [c.session.connected for c in clients]
 
         for c in clients:
@@ -248,7 +269,7 @@ def load(tmp_path_factory):
         rec["closed_threads"] = [not c.thread.is_alive() for c in clients]
         after = []
         while time.monotonic() - t_close < 20:
-            snap = server.probe()
+            snap = server.probe(collect=True)
             after.append((time.monotonic() - t_close, snap))
             quiet = not snap["threads"] and snap["active"] == 0 and snap["callbacks"] == 0
             if quiet and not snap["sessions"] and snap["explorers"] == 0:
@@ -269,6 +290,8 @@ def load(tmp_path_factory):
                           "max": lat[-1]},
             "rss_MiB": [round(r / 2**20) for _, r in rec["rss"][:: max(1, len(rec["rss"]) // 6)]],
             "frames_per_s": [round(n / LOAD_S, 2) for n in (rec["changes"][-1][1] if rec["changes"] else [])],
+            "slowest_at": sorted(rec.get("latency_at", []), key=lambda x: -x[1])[:5],
+            "probes_at": [round(t, 1) for t, _ in rec["probes"]],
             "probes": rec["probes"],
             "after_close": rec.get("after", [])[-1:],
             "cpu_after": rec.get("cpu_after"),
