@@ -63,7 +63,7 @@ def budget_for(cell: Cell):
     if cell.N == 10:
         return BUDGETS["full"] if cell.walls else BUDGETS["standard"].scaled(name="standard+", max_rounds=6)
     if cell.N == 5 and cell.A >= 1.0 and cell.walls:  # stiff N = 5 fibers creep to their plane: longer rounds
-        return BUDGETS["standard"].scaled(name="standard-N5-stiff", round_flips=120, max_rounds=16, tol=0.05)
+        return BUDGETS["standard"].scaled(name="standard-N5-stiff", round_flips=300, max_rounds=20, tol=0.05)
     if cell.N == 5:
         return BUDGETS["standard"].scaled(name="standard-N5", round_flips=50, max_rounds=10, tol=0.05)
     if cell.A == 0.025 and cell.walls:  # computed first, with this budget, before the reduced one below
