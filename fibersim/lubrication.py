@@ -100,6 +100,7 @@ __all__ = [
     "wall_lubrication_coefficients",
     "wall_lubrication_resistance",
     "wall_lubrication_coefficients_nb",
+    "wall_exact_factors_nb",
     "wall_lubrication_resistance_nb",
     "wall_faxen_parallel",
     "wall_parallel_approx",
@@ -890,16 +891,27 @@ def wall_parallel_approx(eps):
 
 
 @nb.njit(cache=True)
-def wall_lubrication_coefficients_nb(eps, w_on, w_off, eps_min):
-    """numba kernel of `wall_lubrication_coefficients` (all arguments explicit)."""
+def wall_exact_factors_nb(eps, w_on, w_off, eps_min):
+    """``(w, λ_perp, λ_par)`` at the gap ``eps`` (clamped at ``eps_min``): the smooth switch-off weight and the
+    exact perpendicular (Brenner) and parallel (`wall_parallel_approx`) drag factors; (0, 0, 0) beyond ``w_off``.
+    What a far-field model's own sphere–wall resistance is replaced by (`wall_lubrication_coefficients_nb`,
+    `fibersim.stokesian.wall_lubrication`)."""
     if eps < eps_min:
         eps = eps_min
     w = smooth_cutoff(eps, w_on, w_off)
     if w == 0.0:
+        return 0.0, 0.0, 0.0
+    return w, wall_perpendicular_exact(eps), wall_parallel_approx(eps)
+
+
+@nb.njit(cache=True)
+def wall_lubrication_coefficients_nb(eps, w_on, w_off, eps_min):
+    """numba kernel of `wall_lubrication_coefficients` (all arguments explicit)."""
+    w, perp, par = wall_exact_factors_nb(eps, w_on, w_off, eps_min)
+    if w == 0.0:
         return 0.0, 0.0
-    perp = w * (wall_perpendicular_exact(eps) - wall_rpy_perpendicular(eps))
-    par = w * (wall_parallel_approx(eps) - wall_rpy_parallel(eps))
-    return perp, par
+    eps = max(eps, eps_min)
+    return w * (perp - wall_rpy_perpendicular(eps)), w * (par - wall_rpy_parallel(eps))
 
 
 def wall_lubrication_coefficients(eps, w_on=WALL_EPS_ON, w_off=WALL_EPS_OFF, eps_min=XI_MIN):

@@ -38,7 +38,7 @@ import numpy as np
 from . import lubrication as lub
 from .rpy import translational_mobility
 from .stresslets import _basis_projections, stresslet_pair
-from .units import BEAD_RADIUS, VISCOSITY
+from .units import BEAD_RADIUS, MU0, VISCOSITY
 from .wall_images import add_wall_images, wall_image_block
 
 _A = BEAD_RADIUS
@@ -208,7 +208,7 @@ def _far_field_wall_resistance(z: float, out: np.ndarray) -> None:
     g = np.zeros((11, 11))
     wall_image_block(0.0, 0.0, z, z, g)
     for p in range(3):
-        g[p, p] += 1.0 / (6.0 * _PE * _A)
+        g[p, p] += MU0
         g[3 + p, 3 + p] += OT_SELF
     for m in range(5):
         g[6 + m, 6 + m] += ES_SELF_POS
@@ -229,15 +229,13 @@ def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
     far = np.zeros(3)
     c = 6.0 * _PE * _A
     for d in (z, h - z):
-        eps = max(d / _A - 1.0, lub.XI_MIN)
-        w = lub.smooth_cutoff(eps, lub.WALL_EPS_ON, lub.WALL_EPS_OFF)
+        w, perp, par = lub.wall_exact_factors_nb(d / _A - 1.0, lub.WALL_EPS_ON, lub.WALL_EPS_OFF, lub.XI_MIN)
         if w == 0.0:
             continue
         _far_field_wall_resistance(max(d, _A * (1.0 + lub.XI_MIN)), far)
-        par = c * lub.wall_parallel_approx(eps)
-        out[0] += w * (par - far[0])
-        out[1] += w * (par - far[1])
-        out[2] += w * (c * lub.wall_perpendicular_exact(eps) - far[2])
+        out[0] += w * (c * par - far[0])
+        out[1] += w * (c * par - far[1])
+        out[2] += w * (c * perp - far[2])
 
 
 @nb.njit(cache=True, error_model="numpy")
