@@ -176,10 +176,7 @@ def phase_hook(model: hv.streams.Pipe, planes: tables.Planes, h: float, on_new_m
     (the document must recompute its model graph; a bound method is held weakly).
     """
     model_data = _weak_data(model)
-    if inspect.ismethod(on_new_models):
-        on_new_models = weakref.WeakMethod(on_new_models)
-    elif on_new_models is not None:
-        on_new_models = (lambda f: lambda: f)(on_new_models)
+    callback_ref = weakref.WeakMethod(on_new_models) if inspect.ismethod(on_new_models) else lambda: on_new_models
 
     def hook(plot, element):
         data = model_data()
@@ -234,7 +231,7 @@ def phase_hook(model: hv.streams.Pipe, planes: tables.Planes, h: float, on_new_m
                     rs.append(fig.scatter(a_out, np.zeros(len(out)), size=9, marker="inverted_triangle", color=colour))
             plot.handles["fs_phase_table"] = rs
             plot.handles["fs_phase_key"] = key
-            callback = None if on_new_models is None else on_new_models()
+            callback = callback_ref()
             if callback is not None:
                 callback()
 
