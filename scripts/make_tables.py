@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fibersim.planes import BUDGETS, estimate_thresholds, run_settings  # noqa: E402
+from fibersim.planes import BUDGETS, estimate_thresholds  # noqa: E402
 from fibersim.sweeps import Cell, TableStore, atomic_write_text, run_table  # noqa: E402
 from fibersim.tables import assign_modes, read_csv, results_to_frame, to_csv  # noqa: E402
 
@@ -73,30 +73,6 @@ def budget_for(cell: Cell):
     )
 
 
-def stamp_legacy_cells() -> int:
-    """Add `run_settings` to cell files written before cells recorded them (fibersim 0.1.0, the defaults).
-
-    Those cells were all computed by this script with the plane finder's
-    default h, k, l0, rtol, atol and the budget `budget_for` gives now; a file
-    whose recorded budget name differs from that is left alone (and a rerun
-    will then refuse to reuse it).
-    """
-    n = 0
-    for p in sorted(CELLS.glob("*.json")):
-        d = json.loads(p.read_text())
-        if "fibersim_version" in d:
-            continue
-        cell = Cell(d["N"], d["A"], d["walls"], d["hydrodynamics"])
-        settings = run_settings(budget_for(cell))
-        if settings["budget"] != d["budget"] or d["h"] != settings["h"]:
-            print(f"{p.name}: budget {d['budget']!r} / h {d['h']} not this script's; left unstamped")
-            continue
-        d.update(settings, fibersim_version="0.1.0")
-        atomic_write_text(p, json.dumps(d, indent=1) + "\n")
-        n += 1
-    return n
-
-
 def post_process() -> None:
     """Cross-check modes against the no-wall cells, write the CSV, tumbling.csv and thresholds.json."""
     store = TableStore(OUT, CELLS)
@@ -141,7 +117,6 @@ def main() -> int:
         help="Markdown files whose generated section is updated",
     )
     args = ap.parse_args()
-    stamp_legacy_cells()
     if not args.only_post:
         cells = priority_cells()[: args.limit]
         t0 = time.time()
