@@ -11,12 +11,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository r
 import panel as pn  # noqa: E402
 
 from app.explorer import URL_PARAMETERS, Explorer, warm_up  # noqa: E402
+from app.runner import precompile_in_background  # noqa: E402
 
 pn.extension()
 # hand the interpreter lock between the event loop and the simulation threads every 2 ms (not 5):
 # a frame's computing starts sooner after the tick that asks for it
 sys.setswitchinterval(0.002)
 warm_up()  # numba's kernels, once per server process, so the first frame is quick
+precompile_in_background()  # the other hydrodynamic levels, in a process of their own (first use only)
 explorer = Explorer()
 pn.state.location.sync(explorer, {name: name for name in URL_PARAMETERS})
 pn.Column(

@@ -10,6 +10,9 @@ frame, the export history is thinned when it fills.
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 import threading
 import time
 
@@ -33,6 +36,26 @@ def warm_up() -> float:
             sim.advance(5.0, 1.0)
             _warm.update(done=True, seconds=time.perf_counter() - t0)
         return _warm["seconds"]
+
+
+_precompile: dict = {"proc": None}
+
+
+def precompile_in_background(levels: tuple[str, ...] = ("rpy", "none", "sd")) -> subprocess.Popen | None:
+    """Compile the other levels' kernels into numba's disk cache in a separate, niced process; once per process.
+
+    Each level compiles on its first use (about 20 s, and 60 s for ``sd``, on a fresh machine), and a compile
+    holds the interpreter lock: done in the server, it would stall every session when a user first picks
+    another level. Done here, the server later loads that level from the cache in about a second.
+    ``FIBERSIM_PRECOMPILE=0`` turns it off. Returns the process (None when off or already started).
+    """
+    if os.environ.get("FIBERSIM_PRECOMPILE", "1") == "0" or _precompile["proc"] is not None:
+        return None
+    cmd = [sys.executable, "-m", "fibersim", "warm", "--quiet", "--hydro", *levels]
+    nice = (lambda: os.nice(10)) if hasattr(os, "nice") else None
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=nice)
+    _precompile["proc"] = proc
+    return proc
 
 
 def fmt(x, digits: int = 4, unit: str = "") -> str:

@@ -26,6 +26,7 @@ from .simulation import (
     SimulationError,
     StepSizeCollapse,
     WallContact,
+    compile_levels,
     run,
     stream,
 )
@@ -44,6 +45,7 @@ __all__ = [
     "WallContact",
     "__version__",
     "accumulation_planes",
+    "compile_levels",
     "load",
     "poiseuille",
     "run",

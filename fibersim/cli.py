@@ -1,4 +1,4 @@
-"""Command line: ``fibersim run`` (and ``python -m fibersim run``).
+"""Command line: ``fibersim run | zc | table | warm`` (and ``python -m fibersim ...``).
 
 Bad input exits with status 2 and a one-line message naming the parameter,
 never a traceback. A numerical fault exits with status 3 after saving the
@@ -159,6 +159,18 @@ def _cmd_table(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_warm(args: argparse.Namespace) -> int:
+    from .simulation import compile_levels
+
+    for name in args.hydro:
+        if name not in HYDRO_LEVELS:
+            raise ParameterError(f"--hydro {name!r} is not a hydrodynamic level; choose one of {HYDRO_LEVELS}")
+    for name, seconds in compile_levels(args.hydro).items():
+        if not args.quiet:
+            print(f"{name}: {seconds:.1f} s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``fibersim`` command."""
     parser = _Parser(prog="fibersim", description="Flexible fibers in Poiseuille flow.")
@@ -207,6 +219,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_table)
+
+    p = sub.add_parser("warm", help="compile the hydrodynamic levels' kernels into numba's cache (first use only)")
+    p.add_argument("--hydro", nargs="+", default=list(HYDRO_LEVELS), help="levels (default: all)")
+    p.add_argument("--quiet", action="store_true", help="print nothing")
+    p.set_defaults(func=_cmd_warm)
     return parser
 
 

@@ -12,8 +12,10 @@ Dense output is the cubic Hermite interpolant through (y_n, f_n, y_{n+1},
 f_{n+1}); flips (sign change of x_N - x_1) and wall contacts (a bead centre
 reaching z = a or z = h - a) are located by bisection on it.
 
-The stepping loop runs in numba and returns to Python only at output-buffer
-limits, events and the end time.
+The stepping loop (`stepper`) runs in numba and returns to Python only at
+output-buffer limits, events and the end time; each hydrodynamic level has its
+own compiled copy (`STEPPER_AT_LEVEL`), so a level's first use compiles only its
+kernels. `advance` is the Python entry.
 """
 
 from __future__ import annotations
@@ -142,7 +144,7 @@ def _error_norm(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float, at
 
 
 @nb.njit(cache=True, error_model="numpy")
-def advance(
+def stepper(
     y: np.ndarray,
     t: float,
     dt: float,
@@ -251,3 +253,75 @@ def advance(
         if (flip_function(y) > 0.0) != (flip_function(y_prev) > 0.0):
             return (FLIP, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
     return (DONE, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
+
+
+# One stepper per hydrodynamic level, each compiled (and cached) alone: the level reaches `advance` as a
+# compile-time constant, so `fibersim.velocity` compiles only that level's kernels (the sd kernels alone
+# take about two thirds of a full first compile). Indexed by `fibersim.units.HYDRO_CODE`.
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stepper_none(
+    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+):
+    """`stepper` at the ``none`` level."""
+    return stepper(
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 0, walls, h, flow, elastic, rtol, atol, dt_max
+    )
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stepper_rpy(
+    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+):
+    """`stepper` at the ``rpy`` level."""
+    return stepper(
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 1, walls, h, flow, elastic, rtol, atol, dt_max
+    )
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stepper_fts(
+    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+):
+    """`stepper` at the ``fts`` level."""
+    return stepper(
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 2, walls, h, flow, elastic, rtol, atol, dt_max
+    )
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stepper_sd(
+    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+):
+    """`stepper` at the ``sd`` level."""
+    return stepper(
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 3, walls, h, flow, elastic, rtol, atol, dt_max
+    )
+
+
+STEPPER_AT_LEVEL = (stepper_none, stepper_rpy, stepper_fts, stepper_sd)
+
+
+def advance(
+    y: np.ndarray,
+    t: float,
+    dt: float,
+    t_stop: float,
+    t_sample: float,
+    dt_sample: float,
+    samples: np.ndarray,
+    sample_times: np.ndarray,
+    level: int,
+    walls: bool,
+    h: float,
+    flow: np.ndarray,
+    elastic: np.ndarray,
+    rtol: float,
+    atol: float,
+    dt_max: float,
+) -> tuple:
+    """`stepper` through the compiled stepper of ``level`` (`STEPPER_AT_LEVEL`): what `Simulation` calls."""
+    return STEPPER_AT_LEVEL[level](
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+    )

@@ -10,6 +10,7 @@ output, the wall-contact event, and the named errors for numerical faults.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
@@ -19,7 +20,7 @@ from threadpoolctl import ThreadpoolController
 from . import integrate as ig
 from .model import FiberModel, check_positive_time
 from .observables import compression, curvature, distance_to_wall
-from .units import BEAD_RADIUS
+from .units import BEAD_RADIUS, HYDRO_LEVELS
 
 _BLAS = None
 
@@ -292,3 +293,20 @@ def stream(model: FiberModel, interval: float, t_end: float = math.inf) -> Itera
     while sim.time < t_end and not sim.stopped:
         sim.advance(min(t_end, sim.time + interval), interval)
         yield Frame(sim.time, sim.positions, list(sim.flips), sim.event)
+
+
+def compile_levels(levels: Iterator[str] | tuple[str, ...] = HYDRO_LEVELS, N: int = 4) -> dict[str, float]:
+    """Compile (or load from numba's disk cache) each level's stepper with a tiny run; seconds per level.
+
+    Each hydrodynamic level has its own compiled stepper (`fibersim.integrate.STEPPER_AT_LEVEL`): a first
+    use compiles only its kernels (on a quiet core about 17 s for ``none`` or ``rpy``, 30 s for ``fts``,
+    60 s for ``sd``); afterwards every process loads them from the cache in well under a second.
+    """
+    seconds = {}
+    for name in levels:
+        if name not in HYDRO_LEVELS:
+            raise ValueError(f"hydrodynamics {name!r} is not one of {HYDRO_LEVELS}")
+        t0 = time.perf_counter()
+        Simulation(FiberModel(N=N, A=1.0, z0=10.0, hydrodynamics=name)).advance(5.0, 1.0)
+        seconds[name] = time.perf_counter() - t0
+    return seconds

@@ -257,7 +257,7 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
             rvv[a_, b_] = res[vi[a_], vi[b_]]
         for b_ in range(5 * n):
             rve[a_, b_] = res[vi[a_], ei[b_]]
-    mvv = np.linalg.inv(rvv)
+    mvv = np.ascontiguousarray(np.linalg.inv(rvv))  # numba returns F order; @ wants C
     einf = np.zeros(5 * n)
     for i in range(n):
         einf[5 * i + 3] = (flow[1] + 2.0 * flow[2] * pos[i, 2]) / _S2

@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from .rpy import translational_mobility
 from .stokesian import sd_mobility_and_ambient
 from .stresslets import cholesky_solve, forward_substitute, stresslet_matrices
-from .units import BEAD_RADIUS, MU0
+from .units import BEAD_RADIUS, HYDRO_LEVELS, MU0
 
 _S2 = np.sqrt(2.0)
 _FAXEN = BEAD_RADIUS * BEAD_RADIUS / 6.0
@@ -51,28 +53,167 @@ def _free_stream(pos: np.ndarray, flow: np.ndarray, faxen: bool) -> np.ndarray:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def mobility_and_ambient(pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray) -> tuple:
-    """Effective mobility (3N, 3N) and ambient bead velocity (3N,) at a hydrodynamic level."""
+def free_draining_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """``none``: mobility μ0·I (3N, 3N) and the free stream v0(r_i) (3N,)."""
     n = pos.shape[0]
-    if level == 3:
-        return sd_mobility_and_ambient(pos, walls, h, flow)
-    if level == 0:
-        m = np.zeros((3 * n, 3 * n))
-        for i in range(3 * n):
-            m[i, i] = MU0
-        return m, _free_stream(pos, flow, False)
+    m = np.zeros((3 * n, 3 * n))
+    for i in range(3 * n):
+        m[i, i] = MU0
+    return m, _free_stream(pos, flow, False)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def rpy_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """``rpy``: RPY (+ Blake images) mobility (3N, 3N) and v0 + Faxén term (3N,)."""
+    return translational_mobility(pos, walls, h), _free_stream(pos, flow, True)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def fts_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """``fts``: ``M^UF − M^US (LLᵀ)⁻¹ M^USᵀ`` (3N, 3N) and ``v0 + Faxén + M^US (LLᵀ)⁻¹ E∞`` (3N,)."""
+    n = pos.shape[0]
     m = translational_mobility(pos, walls, h)
     u = _free_stream(pos, flow, True)
-    if level == 2:
-        mus, mes = stresslet_matrices(pos)
-        low = np.linalg.cholesky(-mes)
-        y = np.ascontiguousarray(mus.T)  # (5N, 3N) → L⁻¹ M^USᵀ, so M^US (LLᵀ)⁻¹ M^USᵀ = YᵀY
-        forward_substitute(low, y)
-        m -= y.T @ y
-        e = _ambient_strain(pos, flow).reshape((5 * n, 1))
-        forward_substitute(low, e)
-        u += y.T @ e[:, 0]
+    mus, mes = stresslet_matrices(pos)
+    low = np.linalg.cholesky(-mes)
+    y = np.ascontiguousarray(mus.T)  # (5N, 3N) → L⁻¹ M^USᵀ, so M^US (LLᵀ)⁻¹ M^USᵀ = YᵀY
+    forward_substitute(low, y)
+    m -= y.T @ y
+    e = _ambient_strain(pos, flow).reshape((5 * n, 1))
+    forward_substitute(low, e)
+    u += y.T @ e.reshape(5 * n)
     return m, u
+
+
+@nb.njit(cache=True, error_model="numpy")
+def free_draining_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """``none``: ``v0(r_i) + μ0 F_i`` (N, 3)."""
+    n = pos.shape[0]
+    return (_free_stream(pos, flow, False) + MU0 * force.reshape(3 * n)).reshape((n, 3))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def rpy_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """``rpy``: ``v0 + Faxén + M^UF F`` (N, 3)."""
+    n = pos.shape[0]
+    u = _free_stream(pos, flow, True) + translational_mobility(pos, walls, h) @ force.reshape(3 * n)
+    return u.reshape((n, 3))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def fts_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """``fts``: ``v0 + Faxén + M^UF F + M^US S`` with the stresslets S of rigid beads (N, 3)."""
+    n = pos.shape[0]
+    f = force.reshape(3 * n)
+    u = _free_stream(pos, flow, True) + translational_mobility(pos, walls, h) @ f
+    mus, mes = stresslet_matrices(pos)
+    low = np.linalg.cholesky(-mes)
+    rhs = _ambient_strain(pos, flow) - mus.T @ f  # E∞ + M^EF F
+    s = cholesky_solve(low, rhs.reshape((5 * n, 1)))  # S = (LLᵀ)⁻¹ (E∞ + M^EF F)
+    u += mus @ s.reshape(5 * n)
+    return u.reshape((n, 3))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """``sd``: ``U_amb + M F`` with the Stokesian-dynamics mobility of `fibersim.stokesian` (N, 3)."""
+    n = pos.shape[0]
+    m, u = sd_mobility_and_ambient(pos, walls, h, flow)
+    return (u + m @ force.reshape(3 * n)).reshape((n, 3))
+
+
+# Level selection. Inside compiled code a level given as a constant (`fibersim.integrate`'s per-level
+# steppers) reaches these selectors as a literal, and only that level's kernels are compiled: a user of
+# `fts` never waits for the `sd` kernels. A level known only at run time (a call from Python) compiles
+# the run-time dispatch over all levels.
+
+
+_BAD_LEVEL = "hydrodynamic level (code) is not one of 0 none, 1 rpy, 2 fts, 3 sd"
+
+
+def _mobility_at(pos, level, walls, h, flow):
+    """The level's mobility and ambient velocity; in compiled code its overload below takes its place."""
+    if not 0 <= level < len(HYDRO_LEVELS):
+        raise ValueError(_BAD_LEVEL)
+    kernels = (
+        free_draining_mobility_and_ambient,
+        rpy_mobility_and_ambient,
+        fts_mobility_and_ambient,
+        sd_mobility_and_ambient,
+    )
+    return kernels[level](pos, walls, h, flow)
+
+
+def _velocity_at(pos, force, level, walls, h, flow):
+    """The level's bead velocities; in compiled code its overload below takes its place."""
+    if not 0 <= level < len(HYDRO_LEVELS):
+        raise ValueError(_BAD_LEVEL)
+    return (free_draining_velocity, rpy_velocity, fts_velocity, sd_velocity)[level](pos, force, walls, h, flow)
+
+
+def _literal_level(level) -> int | None:
+    """The level's value when numba knows it at compile time, else None (then the run-time dispatch)."""
+    if isinstance(level, types.IntegerLiteral) and 0 <= level.literal_value < len(HYDRO_LEVELS):
+        return level.literal_value
+    return None
+
+
+@overload(_mobility_at, prefer_literal=True)
+def _mobility_at_overload(pos, level, walls, h, flow):
+    v = _literal_level(level)
+    if v == 0:
+        return lambda pos, level, walls, h, flow: free_draining_mobility_and_ambient(pos, walls, h, flow)
+    if v == 1:
+        return lambda pos, level, walls, h, flow: rpy_mobility_and_ambient(pos, walls, h, flow)
+    if v == 2:
+        return lambda pos, level, walls, h, flow: fts_mobility_and_ambient(pos, walls, h, flow)
+    if v == 3:
+        return lambda pos, level, walls, h, flow: sd_mobility_and_ambient(pos, walls, h, flow)
+
+    def any_level(pos, level, walls, h, flow):
+        if level == 3:
+            return sd_mobility_and_ambient(pos, walls, h, flow)
+        if level == 0:
+            return free_draining_mobility_and_ambient(pos, walls, h, flow)
+        if level == 1:
+            return rpy_mobility_and_ambient(pos, walls, h, flow)
+        if level == 2:
+            return fts_mobility_and_ambient(pos, walls, h, flow)
+        raise ValueError(_BAD_LEVEL)
+
+    return any_level
+
+
+@overload(_velocity_at, prefer_literal=True)
+def _velocity_at_overload(pos, force, level, walls, h, flow):
+    v = _literal_level(level)
+    if v == 0:
+        return lambda pos, force, level, walls, h, flow: free_draining_velocity(pos, force, walls, h, flow)
+    if v == 1:
+        return lambda pos, force, level, walls, h, flow: rpy_velocity(pos, force, walls, h, flow)
+    if v == 2:
+        return lambda pos, force, level, walls, h, flow: fts_velocity(pos, force, walls, h, flow)
+    if v == 3:
+        return lambda pos, force, level, walls, h, flow: sd_velocity(pos, force, walls, h, flow)
+
+    def any_level(pos, force, level, walls, h, flow):
+        if level == 3:
+            return sd_velocity(pos, force, walls, h, flow)
+        if level == 0:
+            return free_draining_velocity(pos, force, walls, h, flow)
+        if level == 1:
+            return rpy_velocity(pos, force, walls, h, flow)
+        if level == 2:
+            return fts_velocity(pos, force, walls, h, flow)
+        raise ValueError(_BAD_LEVEL)
+
+    return any_level
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mobility_and_ambient(pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """Effective mobility (3N, 3N) and ambient bead velocity (3N,) at a hydrodynamic level."""
+    return _mobility_at(pos, level, walls, h, flow)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -80,23 +221,7 @@ def bead_velocity(
     pos: np.ndarray, force: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray
 ) -> np.ndarray:
     """Velocities (N, 3) of beads at ``pos`` (N, 3) under internal forces ``force`` (N, 3)."""
-    n = pos.shape[0]
-    f = force.reshape(3 * n)
-    if level == 3:
-        m, u = sd_mobility_and_ambient(pos, walls, h, flow)
-        return (u + m @ f).reshape((n, 3))
-    if level == 0:
-        u = _free_stream(pos, flow, False) + MU0 * f
-        return u.reshape((n, 3))
-    m = translational_mobility(pos, walls, h)
-    u = _free_stream(pos, flow, True) + m @ f
-    if level == 2:
-        mus, mes = stresslet_matrices(pos)
-        low = np.linalg.cholesky(-mes)
-        rhs = _ambient_strain(pos, flow) - mus.T @ f  # E∞ + M^EF F
-        s = cholesky_solve(low, rhs.reshape((5 * n, 1)))  # S = (LLᵀ)⁻¹ (E∞ + M^EF F)
-        u += mus @ s.reshape(5 * n)
-    return u.reshape((n, 3))
+    return _velocity_at(pos, force, level, walls, h, flow)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -344,3 +344,16 @@ def test_unstable_planes_are_not_accumulation_planes():
     planes = tables.Planes(frame=df)
     assert planes.z_c(10, 0.025, True, "fts") == [(11.5, 0.1)]
     assert list(tables.unstable(df)["z_c"]) == [15.5]
+
+
+def test_other_levels_precompile_in_a_process_of_their_own_once(monkeypatch):
+    from app import runner
+
+    monkeypatch.setitem(runner._precompile, "proc", None)
+    monkeypatch.setenv("FIBERSIM_PRECOMPILE", "0")
+    assert runner.precompile_in_background(("none",)) is None  # turned off
+    monkeypatch.delenv("FIBERSIM_PRECOMPILE")
+    proc = runner.precompile_in_background(("none",))
+    assert proc is not None and proc.args[-2:] == ["--hydro", "none"]
+    assert runner.precompile_in_background(("none",)) is None  # once per process
+    assert proc.wait(timeout=300) == 0

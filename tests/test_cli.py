@@ -48,3 +48,12 @@ def test_bad_input_exits_2_with_a_message_and_no_traceback(args, word):
     )
     assert proc.returncode == 2
     assert word in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_warm_compiles_the_levels_asked_for_and_names_a_bad_one(capsys):
+    assert main(["warm", "--hydro", "none", "rpy"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split(":")[0] for ln in lines] == ["none", "rpy"]
+    assert all(float(ln.split()[1]) >= 0.0 for ln in lines)
+    assert main(["warm", "--hydro", "stokes"]) == 2
+    assert "'stokes' is not a hydrodynamic level" in capsys.readouterr().err

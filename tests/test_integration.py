@@ -8,8 +8,10 @@ import fibersim as fs
 from fibersim import integrate as ig
 
 
-def test_stepper_agrees_with_scipy_radau():
-    m = fs.FiberModel(N=5, A=2.0, z0=10.0, tilt=20.0, rtol=1e-9, atol=1e-9)
+@pytest.mark.parametrize("level", ["none", "rpy", "fts", "sd"])
+def test_stepper_agrees_with_scipy_radau(level):
+    """Each level's own compiled stepper (integrate.STEPPER_AT_LEVEL) against scipy on the run-time-dispatched rhs."""
+    m = fs.FiberModel(N=5, A=2.0, z0=10.0, tilt=20.0, rtol=1e-9, atol=1e-9, hydrodynamics=level)
     sim = fs.Simulation(m)
     sim.advance(150.0, 150.0)
     level, walls, h, flow, elastic = sim._args[:5]

@@ -505,7 +505,7 @@ def test_compiled_kernels_agree_with_their_current_source():
     # the stepper, a few steps, against its Python source
     args = (0.0, 1e-2, 0.05, 0.0, 0.01)
     outs = []
-    for fn in (ig.advance, ig.advance.py_func):
+    for fn in (ig.advance, ig.stepper.py_func):
         buf, tbuf = np.empty((8, 12)), np.empty(8)
         outs.append(fn(pos.reshape(-1).copy(), *args, buf, tbuf, 2, True, 50.0, flow, elastic, 1e-6, 1e-6, 10.0))
     assert outs[0][0] == outs[1][0] and outs[0][1] == pytest.approx(outs[1][1])

@@ -1,0 +1,58 @@
+"""Per-level compilation (fibersim.velocity's selectors, fibersim.integrate's per-level steppers).
+
+A level given as a constant in compiled code must compile that level's kernels only, so a user of one
+level never waits for another's (the ``sd`` kernels are about two thirds of a full first compile).
+"""
+
+import subprocess
+import sys
+import textwrap
+
+import numba as nb
+import numpy as np
+import pytest
+
+import fibersim as fs
+from fibersim import integrate as ig
+from fibersim.units import HYDRO_CODE
+
+PROBE = textwrap.dedent(
+    """
+    import numba as nb, numpy as np
+    from fibersim import velocity as v
+
+    @nb.njit
+    def free_draining(pos, force, flow):
+        return v.bead_velocity(pos, force, 0, True, 50.0, flow)
+
+    pos = np.array([[0.0, 0.0, 10.0], [1.01, 0.0, 10.0]])
+    u = free_draining(pos, np.zeros((2, 3)), np.array([0.0, 0.08, -0.0016]))
+    compiled = {name: len(getattr(v, name).signatures) for name in
+                ("free_draining_velocity", "rpy_velocity", "fts_velocity", "sd_velocity")}
+    print(compiled, u[0, 0])
+    """
+)
+
+
+def test_a_constant_level_compiles_that_level_only():
+    out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True).stdout
+    compiled = eval(out.split("} ")[0] + "}")
+    assert compiled == {"free_draining_velocity": 1, "rpy_velocity": 0, "fts_velocity": 0, "sd_velocity": 0}
+    assert float(out.split("} ")[1]) == pytest.approx(0.08 * 10.0 - 0.0016 * 100.0)
+
+
+@pytest.mark.parametrize("compiled_constant", [True, False])
+def test_a_bad_level_code_is_an_error_naming_the_levels(compiled_constant):
+    @nb.njit
+    def bad(pos):
+        return fs.velocity.bead_velocity(pos, np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
+
+    with pytest.raises(ValueError, match=r"not one of 0 none, 1 rpy, 2 fts, 3 sd"):
+        if compiled_constant:
+            bad(np.zeros((1, 3)))
+        else:
+            fs.velocity.bead_velocity(np.zeros((1, 3)), np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
+
+
+def test_each_level_has_its_stepper():
+    assert [f.__name__ for f in ig.STEPPER_AT_LEVEL] == [f"stepper_{name}" for name in HYDRO_CODE]
