@@ -55,6 +55,7 @@ def precompile_in_background(levels: tuple[str, ...] = ("rpy", "none", "sd")) ->
     nice = (lambda: os.nice(10)) if hasattr(os, "nice") else None
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=nice)
     _precompile["proc"] = proc
+    threading.Thread(target=proc.wait, name="precompile-reaper", daemon=True).start()  # no zombie left
     return proc
 
 

@@ -19,9 +19,9 @@ _STAMP = "fibersim-sources.sha256"
 
 
 def sources_digest() -> str:
-    """SHA-256 of every Python source of the package (sorted by name)."""
+    """SHA-256 of every Python source of the package and of the tables compiled into its kernels."""
     h = hashlib.sha256()
-    for path in sorted(_PKG.glob("*.py")):
+    for path in sorted(_PKG.glob("*.py")) + sorted((_PKG / "data").glob("*.txt")):  # tables frozen into kernels
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()

@@ -11,7 +11,8 @@ Following Durlofsky, Brady & Bossis (1987), the resistance matrix is
   Jeffrey–Onishi's sign convention by ``J`` (strain components negated);
 * ``R_2B,exact`` the exact two-sphere resistance (`fibersim.lubrication`) and
   ``R_2B,∞`` the inverse of the same pair's free-space far-field grand
-  mobility, switched off smoothly with the gap ``ξ = r/a − 2``;
+  mobility (from its 22 scalar functions of r, `fibersim.pair_far_field`),
+  switched off smoothly with the gap ``ξ = r/a − 2``;
 * ``R_wall,lub`` the sphere–wall near-field correction on the translational
   block (Brenner / Goldman–Cox–Brenner minus what the far field gives a lone
   bead there, `wall_lubrication`).
@@ -36,6 +37,7 @@ import numba as nb
 import numpy as np
 
 from . import lubrication as lub
+from . import pair_far_field as pff
 from .rpy import translational_mobility
 from .stresslets import _basis_projections, stresslet_pair
 from .units import BEAD_RADIUS, MU0, VISCOSITY
@@ -171,6 +173,8 @@ def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
         lub._RAW_T, lub._REM_T, lub._GTAB, lub._PAR, lub._C0, lub._IDX, lub._NF, res,
     )  # fmt: skip
     two = np.zeros((2, 3))
+    f = np.empty(22)
+    r2 = np.empty((22, 22))
     for i in range(n):
         for j in range(i + 1, n):
             rv = pos[j] - pos[i]
@@ -178,10 +182,14 @@ def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             w = lub.smooth_cutoff(max(r / _A - 2.0, lub.XI_MIN), lub.PAIR_XI_ON, lub.PAIR_XI_OFF)
             if w == 0.0:
                 continue
-            two[0] = pos[i]
-            two[1] = pos[j]
-            r2 = np.linalg.inv(grand_mobility(two, False, h))
-            _flip_strain(r2)
+            if pff.HAVE_TABLE and pff.R_MIN <= r <= pff.R_MAX:  # R_2B,∞ from its 22 scalars
+                pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f)
+                lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
+            else:  # overlapping pair: invert its grand mobility
+                two[0] = pos[i]
+                two[1] = pos[j]
+                r2[:, :] = np.linalg.inv(grand_mobility(two, False, h))
+                _flip_strain(r2)
             for p in range(2):
                 op = 11 * (i if p == 0 else j)
                 for q in range(2):

@@ -12,6 +12,12 @@
 The ambient flow is passed as its coefficients ``flow = (c0, c1, c2)`` of
 ``v0x = c0 + c1 z + c2 z²`` (see `flow.py`). Positions (N, 3), forces (N, 3),
 velocities (N, 3), matrices (3N, 3N), all in reduced units.
+
+Each level is its own pair of kernels (`MOBILITY_AT_LEVEL`, `VELOCITY_AT_LEVEL`).
+`mobility_and_ambient` and `bead_velocity` select one by the level code; in
+compiled code that gives the level as a constant (`fibersim.integrate`'s
+per-level steppers) the choice is made at compile time, so only that level's
+kernels are compiled.
 """
 
 from __future__ import annotations
@@ -129,26 +135,31 @@ def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow:
 
 
 _BAD_LEVEL = "hydrodynamic level (code) is not one of 0 none, 1 rpy, 2 fts, 3 sd"
+#: the kernels of each level, indexed by `fibersim.units.HYDRO_CODE`
+MOBILITY_AT_LEVEL = (
+    free_draining_mobility_and_ambient,
+    rpy_mobility_and_ambient,
+    fts_mobility_and_ambient,
+    sd_mobility_and_ambient,
+)
+VELOCITY_AT_LEVEL = (free_draining_velocity, rpy_velocity, fts_velocity, sd_velocity)
+
+
+def _check_level(level: int) -> None:
+    if not 0 <= level < len(HYDRO_LEVELS):
+        raise ValueError(_BAD_LEVEL)
 
 
 def _mobility_at(pos, level, walls, h, flow):
     """The level's mobility and ambient velocity; in compiled code its overload below takes its place."""
-    if not 0 <= level < len(HYDRO_LEVELS):
-        raise ValueError(_BAD_LEVEL)
-    kernels = (
-        free_draining_mobility_and_ambient,
-        rpy_mobility_and_ambient,
-        fts_mobility_and_ambient,
-        sd_mobility_and_ambient,
-    )
-    return kernels[level](pos, walls, h, flow)
+    _check_level(level)
+    return MOBILITY_AT_LEVEL[level](pos, walls, h, flow)
 
 
 def _velocity_at(pos, force, level, walls, h, flow):
     """The level's bead velocities; in compiled code its overload below takes its place."""
-    if not 0 <= level < len(HYDRO_LEVELS):
-        raise ValueError(_BAD_LEVEL)
-    return (free_draining_velocity, rpy_velocity, fts_velocity, sd_velocity)[level](pos, force, walls, h, flow)
+    _check_level(level)
+    return VELOCITY_AT_LEVEL[level](pos, force, walls, h, flow)
 
 
 def _literal_level(level) -> int | None:
@@ -161,14 +172,9 @@ def _literal_level(level) -> int | None:
 @overload(_mobility_at, prefer_literal=True)
 def _mobility_at_overload(pos, level, walls, h, flow):
     v = _literal_level(level)
-    if v == 0:
-        return lambda pos, level, walls, h, flow: free_draining_mobility_and_ambient(pos, walls, h, flow)
-    if v == 1:
-        return lambda pos, level, walls, h, flow: rpy_mobility_and_ambient(pos, walls, h, flow)
-    if v == 2:
-        return lambda pos, level, walls, h, flow: fts_mobility_and_ambient(pos, walls, h, flow)
-    if v == 3:
-        return lambda pos, level, walls, h, flow: sd_mobility_and_ambient(pos, walls, h, flow)
+    if v is not None:
+        kernel = MOBILITY_AT_LEVEL[v]
+        return lambda pos, level, walls, h, flow: kernel(pos, walls, h, flow)
 
     def any_level(pos, level, walls, h, flow):
         if level == 3:
@@ -187,14 +193,9 @@ def _mobility_at_overload(pos, level, walls, h, flow):
 @overload(_velocity_at, prefer_literal=True)
 def _velocity_at_overload(pos, force, level, walls, h, flow):
     v = _literal_level(level)
-    if v == 0:
-        return lambda pos, force, level, walls, h, flow: free_draining_velocity(pos, force, walls, h, flow)
-    if v == 1:
-        return lambda pos, force, level, walls, h, flow: rpy_velocity(pos, force, walls, h, flow)
-    if v == 2:
-        return lambda pos, force, level, walls, h, flow: fts_velocity(pos, force, walls, h, flow)
-    if v == 3:
-        return lambda pos, force, level, walls, h, flow: sd_velocity(pos, force, walls, h, flow)
+    if v is not None:
+        kernel = VELOCITY_AT_LEVEL[v]
+        return lambda pos, force, level, walls, h, flow: kernel(pos, force, walls, h, flow)
 
     def any_level(pos, force, level, walls, h, flow):
         if level == 3:

@@ -115,3 +115,30 @@ def test_grand_mobility_matches_the_symbolic_reference(spacing):
         ]
     )
     np.testing.assert_allclose(grand_mobility(pos, False, H), ref[np.ix_(order, order)], atol=1e-12)
+
+
+def test_pair_far_field_series_is_the_inverse_of_the_pair_grand_mobility():
+    """The tabulated R_2B,∞ (22 scalars of r, Chebyshev series) against direct inverses, any orientation."""
+    from fibersim import pair_far_field as pff
+    from fibersim.stokesian import _flip_strain
+
+    assert pff.HAVE_TABLE and pff.COEFFICIENTS.shape[0] == 22
+    rng = np.random.default_rng(7)
+    f, blk = np.empty(22), np.empty((22, 22))
+    for r in np.r_[pff.R_MIN, pff.R_MAX, rng.uniform(pff.R_MIN, pff.R_MAX, 30)]:
+        d = rng.normal(size=3)
+        rv = r * d / np.linalg.norm(d)
+        direct = np.linalg.inv(grand_mobility(np.array([[0.0, 0.0, 0.0], rv]), False, 50.0))
+        _flip_strain(direct)
+        pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f)
+        lub._pair_matrix(rv, f, a, eta, True, blk)
+        np.testing.assert_allclose(blk, direct, rtol=0, atol=1e-12 * np.abs(direct).max())
+
+
+def test_sd_mobility_is_continuous_where_the_pair_series_hands_over_to_direct_inverses():
+    """At contact (r = 2a) the series gives way to the direct inverse (overlaps): no jump in the mobility."""
+    pos = lambda r: np.array([[0.0, 0.0, 10.0], [r * 0.6, 0.0, 10.0 + r * 0.8], [0.0, 1.7, 11.0]])  # noqa: E731
+    flow = poiseuille(50.0).coefficients
+    m_below, _ = sd_mobility_and_ambient(pos(2 * a * (1 - 1e-9)), True, 50.0, flow)
+    m_above, _ = sd_mobility_and_ambient(pos(2 * a * (1 + 1e-9)), True, 50.0, flow)
+    np.testing.assert_allclose(m_below, m_above, rtol=0, atol=1e-6 * np.abs(m_above).max())
