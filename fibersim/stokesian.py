@@ -163,11 +163,11 @@ def _flip_strain(r: np.ndarray) -> None:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
-    """Stokesian-dynamics resistance R_SD (11N, 11N) in Jeffrey–Onishi's convention."""
+def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """The near-field part L (11N, 11N) of R_SD = R∞ + L, Jeffrey–Onishi convention: the pairs' switched-off
+    ``w (R_2B,exact − R_2B,∞)`` and, with ``walls``, each bead's sphere–wall lubrication."""
     n = pos.shape[0]
-    res = np.linalg.inv(grand_mobility(pos, walls, h))
-    _flip_strain(res)
+    res = np.zeros((11 * n, 11 * n))
     lub._assemble(
         pos, _A, VISCOSITY, True, True, lub.PAIR_XI_ON, lub.PAIR_XI_OFF, lub.XI_MIN,
         lub._RAW_T, lub._REM_T, lub._GTAB, lub._PAR, lub._C0, lub._IDX, lub._NF, res,
@@ -203,6 +203,15 @@ def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             wall_lubrication(pos[i, 2], h, wl)
             for p in range(3):
                 res[11 * i + p, 11 * i + p] += wl[p]
+    return res
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """Stokesian-dynamics resistance R_SD = R∞ + L (11N, 11N) in Jeffrey–Onishi's convention."""
+    res = np.linalg.inv(grand_mobility(pos, walls, h))
+    _flip_strain(res)
+    res += sd_lubrication(pos, walls, h)
     return res
 
 
@@ -288,3 +297,50 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
             m[a_, b_] = s
             m[b_, a_] = s
     return m, u
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """Bead velocities (N, 3) at the ``sd`` level under forces (N, 3), without forming the mobility.
+
+    With ``R_SD = J G⁻¹ J + L`` (J negates strain components) and ``v = [V; −E∞] = J G y``, the mixed
+    problem ``R_SD v = [F; 0; −S]`` becomes one linear solve for the far-field strengths y (11N):
+    ``y_V + (L J G y)_V = [F; 0]`` (force given, torque free) and ``(G y)_E = E∞`` (rigid beads), and
+    ``V = (G y)_V``. One 11N solve instead of the 11N and 6N inverses of `sd_mobility_and_ambient`, with
+    the same result to round-off: what the integrator's stage evaluations use.
+    """
+    n = pos.shape[0]
+    g = grand_mobility(pos, walls, h)
+    lmat = sd_lubrication(pos, walls, h)
+    nt = 11 * n
+    a = np.empty((nt, nt))
+    b = np.zeros(nt)
+    lv = np.empty((6 * n, nt))
+    for i in range(n):
+        for k in range(6):
+            row = lmat[11 * i + k]
+            for c in range(n):
+                for m in range(6):
+                    lv[6 * i + k, 11 * c + m] = row[11 * c + m]
+                for m in range(6, 11):
+                    lv[6 * i + k, 11 * c + m] = -row[11 * c + m]  # L J: strain columns negated
+    p = lv @ g
+    for i in range(n):
+        for k in range(6):
+            a[11 * i + k] = p[6 * i + k]
+            a[11 * i + k, 11 * i + k] += 1.0
+        for k in range(3):
+            b[11 * i + k] = force[i, k]
+        for k in range(6, 11):
+            a[11 * i + k] = g[11 * i + k]
+        b[11 * i + 6 + 3] = (flow[1] + 2.0 * flow[2] * pos[i, 2]) / _S2  # E∞: the xz component
+    y = np.linalg.solve(a, b)
+    v = g @ y
+    u = np.empty((n, 3))
+    faxen = _A * _A / 6.0 * 2.0 * flow[2]
+    for i in range(n):
+        z = pos[i, 2]
+        for k in range(3):
+            u[i, k] = v[11 * i + k]
+        u[i, 0] += flow[0] + flow[1] * z + flow[2] * z * z + faxen
+    return u

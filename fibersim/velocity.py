@@ -28,7 +28,7 @@ from numba import types
 from numba.extending import overload
 
 from .rpy import translational_mobility
-from .stokesian import sd_mobility_and_ambient
+from .stokesian import sd_mobility_and_ambient, sd_velocity
 from .stresslets import cholesky_solve, forward_substitute, stresslet_matrices
 from .units import BEAD_RADIUS, HYDRO_LEVELS, MU0
 
@@ -118,14 +118,6 @@ def fts_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow
     s = cholesky_solve(low, rhs.reshape((5 * n, 1)))  # S = (LLᵀ)⁻¹ (E∞ + M^EF F)
     u += mus @ s.reshape(5 * n)
     return u.reshape((n, 3))
-
-
-@nb.njit(cache=True, error_model="numpy")
-def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
-    """``sd``: ``U_amb + M F`` with the Stokesian-dynamics mobility of `fibersim.stokesian` (N, 3)."""
-    n = pos.shape[0]
-    m, u = sd_mobility_and_ambient(pos, walls, h, flow)
-    return (u + m @ force.reshape(3 * n)).reshape((n, 3))
 
 
 # Level selection. Inside compiled code a level given as a constant (`fibersim.integrate`'s per-level

@@ -142,3 +142,25 @@ def test_sd_mobility_is_continuous_where_the_pair_series_hands_over_to_direct_in
     m_below, _ = sd_mobility_and_ambient(pos(2 * a * (1 - 1e-9)), True, 50.0, flow)
     m_above, _ = sd_mobility_and_ambient(pos(2 * a * (1 + 1e-9)), True, 50.0, flow)
     np.testing.assert_allclose(m_below, m_above, rtol=0, atol=1e-6 * np.abs(m_above).max())
+
+
+@pytest.mark.parametrize("walls", [True, False])
+def test_sd_velocity_from_one_solve_equals_mobility_times_force(walls):
+    """`stokesian.sd_velocity` (one mixed solve, the integrator's stages) = U_amb + M F of the SD mobility,
+    for bent fibers near a wall, overlapping neighbours and a bead within lubrication range of the wall."""
+    from fibersim.stokesian import sd_velocity
+
+    rng = np.random.default_rng(11)
+    flow = poiseuille(50.0).coefficients
+    for z0 in (1.2, 3.0, 9.0, 25.0):
+        m = fs.FiberModel(N=8, A=0.5, z0=max(z0, 1.0), hydrodynamics="sd")
+        pos = m.initial_positions() + rng.normal(scale=0.04, size=(8, 3))
+        pos[:, 2] += 0.6 * np.sin(np.linspace(0.0, 3.0, 8))
+        pos[3] = pos[2] + [0.97, 0.0, 0.0]  # an overlapping bond (r < 2a): the direct-inverse path
+        pos[:, 2] = np.maximum(pos[:, 2], 0.52)
+        force = rng.normal(size=(8, 3))
+        mob, u_amb = sd_mobility_and_ambient(pos, walls, 50.0, flow)
+        expected = (u_amb + mob @ force.reshape(-1)).reshape(8, 3)
+        # both are exact up to round-off amplified by the mobility's conditioning (~1e6: gaps of 0.01 d)
+        tol = 1e-15 * np.linalg.cond(mob) * np.abs(expected).max()
+        np.testing.assert_allclose(sd_velocity(pos, force, walls, 50.0, flow), expected, rtol=0, atol=tol)
