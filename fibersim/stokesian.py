@@ -24,8 +24,10 @@ level with all wall images; `fts` has the monopole's only.
 
 With per-bead unknowns ``V = (U − u∞, Ω − ω∞)`` and ``R_SD [V; −E∞] = [F; 0; −S]``,
 the beads move with ``V = R_VV⁻¹ ([F; 0] + R_VE E∞)``: the bead mobility is the
-translational block of ``R_VV⁻¹``. Far apart (every pair beyond the cut-off,
-beads away from the walls) and without walls this is exactly the ``fts`` level.
+translational block of ``R_VV⁻¹``. For velocities alone (`sd_velocity`, the
+integrator's stage evaluations) the same problem is one linear solve, without
+forming ``G⁻¹``. Far apart (every pair beyond the cut-off, beads away from the
+walls) and without walls this is exactly the ``fts`` level.
 
 Ordering inside this module is bead-major: bead i owns rows 11 i … 11 i + 10 =
 (U 3, Ω 3, E 5), the strain in the 5-basis of `fibersim.stresslets`.

@@ -152,6 +152,20 @@ def test_wall_contact_is_a_clear_message(explorer):
     assert not explorer._alert.visible and explorer.time == 0.0
 
 
+def test_the_same_start_at_sd_flips_clear_of_the_wall(explorer):
+    """The near-field level in the app: the start that touches the wall at fts (above) flips without contact."""
+    rendered(explorer)
+    explorer.param.update(N=10, A=1.0, z0=3.0, hydrodynamics="sd", tilt=0.0, speed=20000.0)
+    explorer.playing = True
+    run = explorer._runs[0]
+    for _ in range(400):
+        explorer.advance_frame()
+        if run.done or len(run.sim.flips) >= 1:
+            break
+    assert not run.done and run.sim.event is None and len(run.sim.flips) >= 1
+    assert not explorer._alert.visible and "nan" not in explorer._readout.object.lower()
+
+
 def test_presets_set_parameters_and_explain(explorer):
     rendered(explorer)
     for name, (values, text) in PRESETS.items():
