@@ -4,6 +4,7 @@ A level given as a constant in compiled code must compile that level's kernels o
 level never waits for another's (the ``sd`` kernels are about two thirds of a full first compile).
 """
 
+import json
 import subprocess
 import sys
 import textwrap
@@ -18,6 +19,7 @@ from fibersim.units import HYDRO_CODE
 
 PROBE = textwrap.dedent(
     """
+    import json
     import numba as nb, numpy as np
     from fibersim import velocity as v
 
@@ -29,16 +31,16 @@ PROBE = textwrap.dedent(
     u = free_draining(pos, np.zeros((2, 3)), np.array([0.0, 0.08, -0.0016]))
     compiled = {name: len(getattr(v, name).signatures) for name in
                 ("free_draining_velocity", "rpy_velocity", "fts_velocity", "sd_velocity")}
-    print(compiled, u[0, 0])
+    print(json.dumps({"compiled": compiled, "u": u[0, 0]}))
     """
 )
 
 
 def test_a_constant_level_compiles_that_level_only():
     out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True).stdout
-    compiled = eval(out.split("} ")[0] + "}")
-    assert compiled == {"free_draining_velocity": 1, "rpy_velocity": 0, "fts_velocity": 0, "sd_velocity": 0}
-    assert float(out.split("} ")[1]) == pytest.approx(0.08 * 10.0 - 0.0016 * 100.0)
+    res = json.loads(out.splitlines()[-1])
+    assert res["compiled"] == {"free_draining_velocity": 1, "rpy_velocity": 0, "fts_velocity": 0, "sd_velocity": 0}
+    assert res["u"] == pytest.approx(0.08 * 10.0 - 0.0016 * 100.0)  # v0 at z = 10, no force
 
 
 @pytest.mark.parametrize("compiled_constant", [True, False])
