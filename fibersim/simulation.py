@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -295,7 +295,7 @@ def stream(model: FiberModel, interval: float, t_end: float = math.inf) -> Itera
         yield Frame(sim.time, sim.positions, list(sim.flips), sim.event)
 
 
-def compile_levels(levels: Iterator[str] | tuple[str, ...] = HYDRO_LEVELS, N: int = 4) -> dict[str, float]:
+def compile_levels(levels: Iterable[str] = HYDRO_LEVELS, N: int = 4) -> dict[str, float]:
     """Compile (or load from numba's disk cache) each level's stepper with a tiny run; seconds per level.
 
     Each hydrodynamic level has its own compiled stepper (`fibersim.integrate.STEPPER_AT_LEVEL`): a first
