@@ -31,10 +31,8 @@ def warm_up() -> float:
     """Compile (or load from numba's cache) the kernels with a tiny run, once per process; return seconds."""
     with _warm_lock:
         if not _warm["done"]:
-            t0 = time.perf_counter()
-            sim = fs.Simulation(fs.FiberModel(N=4, A=1.0, z0=10.0))
-            sim.advance(5.0, 1.0)
-            _warm.update(done=True, seconds=time.perf_counter() - t0)
+            level = fs.FiberModel.hydrodynamics  # the default level: what a session starts with
+            _warm.update(done=True, seconds=fs.compile_levels((level,))[level])
         return _warm["seconds"]
 
 

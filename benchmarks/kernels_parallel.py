@@ -12,10 +12,10 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from fibersim.flow import bead_ambient_strain, bead_free_stream
 from fibersim.rpy import rpy_pair, wall_pair_correction, wall_self_correction
 from fibersim.stresslets import ES_SELF, cholesky_solve, stresslet_pair
 from fibersim.units import MU0
-from fibersim.velocity import _ambient_strain, _free_stream
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
@@ -76,11 +76,11 @@ def bead_velocity_par(
     n = pos.shape[0]
     f = force.reshape(3 * n)
     m = translational_mobility_par(pos, walls, h)
-    u = _free_stream(pos, flow, True) + m @ f
+    u = bead_free_stream(pos, flow, True) + m @ f
     if level == 2:
         mus, mes = stresslet_matrices_par(pos)
         low = np.linalg.cholesky(-mes)
-        rhs = _ambient_strain(pos, flow) - mus.T @ f
+        rhs = bead_ambient_strain(pos, flow) - mus.T @ f
         s = cholesky_solve(low, rhs.reshape((5 * n, 1)))
         u += mus @ s[:, 0]
     return u.reshape((n, 3))

@@ -58,10 +58,15 @@ def add_model_arguments(p: argparse.ArgumentParser, with_z0: bool = True) -> Non
     p.add_argument("--atol", type=number("atol"), default=1e-6, help="integrator absolute tolerance")
 
 
+def check_hydro(name: str) -> None:
+    """ParameterError naming ``--hydro`` and the levels unless ``name`` is one."""
+    if name not in HYDRO_LEVELS:
+        raise ParameterError(f"--hydro {name!r} is not a hydrodynamic level; choose one of {HYDRO_LEVELS}")
+
+
 def model_from_args(args: argparse.Namespace, **overrides) -> FiberModel:
     """Build a `FiberModel` from parsed options (ParameterError on bad values)."""
-    if args.hydro not in HYDRO_LEVELS:
-        raise ParameterError(f"--hydro {args.hydro!r} is not a hydrodynamic level; choose one of {HYDRO_LEVELS}")
+    check_hydro(args.hydro)
     kw = dict(N=args.N, A=args.A, k=args.k, l0=args.l0, h=args.h, walls=not args.no_walls)
     kw.update(hydrodynamics=args.hydro, rtol=args.rtol, atol=args.atol)
     if hasattr(args, "z0"):
@@ -163,8 +168,7 @@ def _cmd_warm(args: argparse.Namespace) -> int:
     from .simulation import compile_levels
 
     for name in args.hydro:
-        if name not in HYDRO_LEVELS:
-            raise ParameterError(f"--hydro {name!r} is not a hydrodynamic level; choose one of {HYDRO_LEVELS}")
+        check_hydro(name)
     for name, seconds in compile_levels(args.hydro).items():
         if not args.quiet:
             print(f"{name}: {seconds:.1f} s")

@@ -8,14 +8,19 @@ profile and a simple shear for validation. Its derived quantities are
 * rate of strain      ``E∞ = ½ γ̇ (x̂ẑ + ẑx̂)``,
 * Laplacian           ``∇²v0 = 2 c2 x̂`` (constant).
 
-The numba kernels take the three coefficients as a plain float array.
+The numba kernels take the three coefficients as a plain float array;
+`bead_free_stream` and `bead_ambient_strain` give v0 (with the Faxén term)
+and E∞ at the beads for every hydrodynamic level.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
+
+from .units import BEAD_RADIUS
 
 
 @dataclass(frozen=True)
@@ -62,3 +67,31 @@ def poiseuille(h: float) -> QuadraticFlow:
 def simple_shear(shear_rate: float, z_ref: float = 0.0) -> QuadraticFlow:
     """Simple shear ``v0 = γ̇ (z - z_ref) x̂`` (for validation against Jeffery)."""
     return QuadraticFlow(-shear_rate * z_ref, shear_rate, 0.0, name="simple_shear")
+
+
+# ------------------------------------------------------------------ the ambient flow at the beads (numba)
+
+_S2 = np.sqrt(2.0)
+_FAXEN = BEAD_RADIUS * BEAD_RADIUS / 6.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def bead_ambient_strain(pos: np.ndarray, flow: np.ndarray) -> np.ndarray:
+    """E∞ at each bead (5N,) in the 5-basis of `fibersim.stresslets`: only the xz component γ̇/√2."""
+    n = pos.shape[0]
+    e = np.zeros(5 * n)
+    for i in range(n):
+        e[5 * i + 3] = (flow[1] + 2.0 * flow[2] * pos[i, 2]) / _S2
+    return e
+
+
+@nb.njit(cache=True, error_model="numpy")
+def bead_free_stream(pos: np.ndarray, flow: np.ndarray, faxen: bool) -> np.ndarray:
+    """v0(r_i) at each bead (3N,), with ``faxen`` plus the Faxén term (a²/6)∇²v0."""
+    n = pos.shape[0]
+    u = np.zeros(3 * n)
+    add = _FAXEN * 2.0 * flow[2] if faxen else 0.0
+    for i in range(n):
+        z = pos[i, 2]
+        u[3 * i] = flow[0] + flow[1] * z + flow[2] * z * z + add
+    return u

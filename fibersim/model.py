@@ -118,6 +118,12 @@ class FiberModel(param.Parameterized):
 _MODEL_PARAMS = frozenset(FiberModel.param) - {"name"}
 
 
+def check_hydrodynamics(name: str) -> None:
+    """ParameterError naming ``hydrodynamics`` and the levels unless ``name`` is one of them."""
+    if name not in HYDRO_LEVELS:
+        raise ParameterError(f"hydrodynamics {name!r} is not one of {HYDRO_LEVELS}")
+
+
 def allowed_range(p: param.Parameter, name: str) -> str:
     """Human-readable allowed values of a parameter, e.g. 'an integer with 3 ≤ N ≤ 200'."""
     if isinstance(p, param.Selector):

@@ -36,9 +36,9 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from .model import FiberModel, ParameterError
+from .model import FiberModel, ParameterError, check_hydrodynamics
 from .observables import jeffery_frequency, poiseuille_shear_rate
-from .units import BEAD_RADIUS, HYDRO_LEVELS
+from .units import BEAD_RADIUS
 
 #: mode 3 when max(CV of τ, CV of κ_f) over the last flips of a confirmation run exceeds this,
 #: or the scatter of the drift per flip about a smooth function of z_f exceeds `IRREGULARITY_DZ`
@@ -561,8 +561,7 @@ def plane_finder(
 ) -> Generator[list[RunSpec], list[RunResult], PlanesResult]:
     """The plane finder as a generator: yields batches of `RunSpec`, receives their `RunResult` (same order)."""
     b = get_budget(budget)
-    if hydrodynamics not in HYDRO_LEVELS:
-        raise ParameterError(f"hydrodynamics {hydrodynamics!r} is not one of {HYDRO_LEVELS}")
+    check_hydrodynamics(hydrodynamics)
     FiberModel(N=N, A=A, z0=h / 4, walls=walls, hydrodynamics=hydrodynamics, h=h, k=k, l0=l0).validate()
     common = dict(N=N, A=A, hydrodynamics=hydrodynamics, h=h, k=k, l0=l0, rtol=rtol, atol=atol)
     chains: list[Chain] = []

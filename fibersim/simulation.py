@@ -18,7 +18,7 @@ import numpy as np
 from threadpoolctl import ThreadpoolController
 
 from . import integrate as ig
-from .model import FiberModel, check_positive_time
+from .model import FiberModel, check_hydrodynamics, check_positive_time
 from .observables import compression, curvature, distance_to_wall
 from .units import BEAD_RADIUS, HYDRO_LEVELS
 
@@ -304,8 +304,7 @@ def compile_levels(levels: Iterable[str] = HYDRO_LEVELS, N: int = 4) -> dict[str
     """
     seconds = {}
     for name in levels:
-        if name not in HYDRO_LEVELS:
-            raise ValueError(f"hydrodynamics {name!r} is not one of {HYDRO_LEVELS}")
+        check_hydrodynamics(name)
         t0 = time.perf_counter()
         Simulation(FiberModel(N=N, A=1.0, z0=10.0, hydrodynamics=name)).advance(5.0, 1.0)
         seconds[name] = time.perf_counter() - t0

@@ -40,6 +40,7 @@ import numpy as np
 
 from . import lubrication as lub
 from . import pair_far_field as pff
+from .flow import bead_ambient_strain, bead_free_stream
 from .rpy import translational_mobility
 from .stresslets import _basis_projections, stresslet_pair
 from .units import BEAD_RADIUS, MU0, VISCOSITY
@@ -47,7 +48,6 @@ from .wall_images import add_wall_images, wall_image_block
 
 _A = BEAD_RADIUS
 _PE = np.pi * VISCOSITY
-_S2 = np.sqrt(2.0)
 OT_SELF = 1.0 / (8.0 * _PE * _A**3)
 ES_SELF_POS = 3.0 / (20.0 * _PE * _A**3)  # −M^ES_ii
 
@@ -165,6 +165,17 @@ def _flip_strain(r: np.ndarray) -> None:
 
 
 @nb.njit(cache=True, error_model="numpy")
+def pair_far_field_resistance(rvec: np.ndarray, out: np.ndarray) -> None:
+    """R_2B,∞ (22, 22) of two beads at separation ``rvec`` (1 → 2): the inverse of their free-space grand
+    mobility, Jeffrey–Onishi convention, into ``out`` (what `fibersim.pair_far_field` tabulates)."""
+    two = np.zeros((2, 3))
+    for k in range(3):
+        two[1, k] = rvec[k]
+    out[:, :] = np.linalg.inv(grand_mobility(two, False, 1.0))
+    _flip_strain(out)
+
+
+@nb.njit(cache=True, error_model="numpy")
 def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """The near-field part L (11N, 11N) of R_SD = R∞ + L, Jeffrey–Onishi convention: the pairs' switched-off
     ``w (R_2B,exact − R_2B,∞)`` and, with ``walls``, each bead's sphere–wall lubrication."""
@@ -174,7 +185,6 @@ def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
         pos, _A, VISCOSITY, True, True, lub.PAIR_XI_ON, lub.PAIR_XI_OFF, lub.XI_MIN,
         lub._RAW_T, lub._REM_T, lub._GTAB, lub._PAR, lub._C0, lub._IDX, lub._NF, res,
     )  # fmt: skip
-    two = np.zeros((2, 3))
     f = np.empty(22)
     r2 = np.empty((22, 22))
     for i in range(n):
@@ -188,10 +198,7 @@ def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
                 pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f)
                 lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
             else:  # overlapping pair: invert its grand mobility
-                two[0] = pos[i]
-                two[1] = pos[j]
-                r2[:, :] = np.linalg.inv(grand_mobility(two, False, h))
-                _flip_strain(r2)
+                pair_far_field_resistance(rv, r2)
             for p in range(2):
                 op = 11 * (i if p == 0 else j)
                 for q in range(2):
@@ -277,21 +284,15 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
         for b_ in range(5 * n):
             rve[a_, b_] = res[vi[a_], ei[b_]]
     mvv = np.ascontiguousarray(np.linalg.inv(rvv))  # numba returns F order; @ wants C
-    einf = np.zeros(5 * n)
-    for i in range(n):
-        einf[5 * i + 3] = (flow[1] + 2.0 * flow[2] * pos[i, 2]) / _S2
-    dv = mvv @ (rve @ einf)
+    dv = mvv @ (rve @ bead_ambient_strain(pos, flow))
     m = np.empty((3 * n, 3 * n))
-    u = np.empty(3 * n)
-    faxen = _A * _A / 6.0 * 2.0 * flow[2]
+    u = bead_free_stream(pos, flow, True)
     for i in range(n):
-        z = pos[i, 2]
         for p in range(3):
-            u[3 * i + p] = dv[6 * i + p]
+            u[3 * i + p] = dv[6 * i + p] + u[3 * i + p]
             for j in range(n):
                 for q in range(3):
                     m[3 * i + p, 3 * j + q] = mvv[6 * i + p, 6 * j + q]
-        u[3 * i] += flow[0] + flow[1] * z + flow[2] * z * z + faxen
     # symmetrise against round-off (R_VV is symmetric)
     for a_ in range(3 * n):
         for b_ in range(a_ + 1, 3 * n):
@@ -314,6 +315,7 @@ def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow:
     n = pos.shape[0]
     g = grand_mobility(pos, walls, h)
     lmat = sd_lubrication(pos, walls, h)
+    einf = bead_ambient_strain(pos, flow)
     nt = 11 * n
     a = np.empty((nt, nt))
     b = np.zeros(nt)
@@ -335,14 +337,11 @@ def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow:
             b[11 * i + k] = force[i, k]
         for k in range(6, 11):
             a[11 * i + k] = g[11 * i + k]
-        b[11 * i + 6 + 3] = (flow[1] + 2.0 * flow[2] * pos[i, 2]) / _S2  # E∞: the xz component
+            b[11 * i + k] = einf[5 * i + k - 6]
     y = np.linalg.solve(a, b)
     v = g @ y
-    u = np.empty((n, 3))
-    faxen = _A * _A / 6.0 * 2.0 * flow[2]
+    u = bead_free_stream(pos, flow, True).reshape((n, 3))
     for i in range(n):
-        z = pos[i, 2]
         for k in range(3):
-            u[i, k] = v[11 * i + k]
-        u[i, 0] += flow[0] + flow[1] * z + flow[2] * z * z + faxen
+            u[i, k] = v[11 * i + k] + u[i, k]
     return u

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import ParameterError
+from .model import ParameterError, check_hydrodynamics
 from .planes import (
     Budget,
     PlanesResult,
@@ -48,7 +48,6 @@ from .planes import (
     run_settings,
     settings_of,
 )
-from .units import HYDRO_LEVELS
 
 
 @dataclass(frozen=True)
@@ -78,8 +77,7 @@ def make_cells(
         raise ParameterError("--N needs at least one number of beads")
     if not As:
         raise ParameterError("--A needs at least one bending stiffness")
-    if hydrodynamics not in HYDRO_LEVELS:
-        raise ParameterError(f"hydrodynamics {hydrodynamics!r} is not one of {HYDRO_LEVELS}")
+    check_hydrodynamics(hydrodynamics)
     for n in Ns:
         if int(n) != n or not 3 <= n <= 200:
             raise ParameterError(f"N = {n} must be an integer from 3 to 200")

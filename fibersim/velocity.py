@@ -27,35 +27,11 @@ import numpy as np
 from numba import types
 from numba.extending import overload
 
+from .flow import bead_ambient_strain, bead_free_stream
 from .rpy import translational_mobility
 from .stokesian import sd_mobility_and_ambient, sd_velocity
 from .stresslets import cholesky_solve, forward_substitute, stresslet_matrices
-from .units import BEAD_RADIUS, HYDRO_LEVELS, MU0
-
-_S2 = np.sqrt(2.0)
-_FAXEN = BEAD_RADIUS * BEAD_RADIUS / 6.0
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _ambient_strain(pos: np.ndarray, flow: np.ndarray) -> np.ndarray:
-    """E∞ at each bead in the 5-basis, flattened (5N,): only the B4 (xz) component γ̇/√2."""
-    n = pos.shape[0]
-    e = np.zeros(5 * n)
-    for i in range(n):
-        e[5 * i + 3] = (flow[1] + 2.0 * flow[2] * pos[i, 2]) / _S2
-    return e
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _free_stream(pos: np.ndarray, flow: np.ndarray, faxen: bool) -> np.ndarray:
-    """v0(r_i) (+ the Faxén term) flattened (3N,)."""
-    n = pos.shape[0]
-    u = np.zeros(3 * n)
-    add = _FAXEN * 2.0 * flow[2] if faxen else 0.0
-    for i in range(n):
-        z = pos[i, 2]
-        u[3 * i] = flow[0] + flow[1] * z + flow[2] * z * z + add
-    return u
+from .units import HYDRO_LEVELS, MU0
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -65,13 +41,13 @@ def free_draining_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, f
     m = np.zeros((3 * n, 3 * n))
     for i in range(3 * n):
         m[i, i] = MU0
-    return m, _free_stream(pos, flow, False)
+    return m, bead_free_stream(pos, flow, False)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def rpy_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """``rpy``: RPY (+ Blake images) mobility (3N, 3N) and v0 + Faxén term (3N,)."""
-    return translational_mobility(pos, walls, h), _free_stream(pos, flow, True)
+    return translational_mobility(pos, walls, h), bead_free_stream(pos, flow, True)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -79,13 +55,13 @@ def fts_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nd
     """``fts``: ``M^UF − M^US (LLᵀ)⁻¹ M^USᵀ`` (3N, 3N) and ``v0 + Faxén + M^US (LLᵀ)⁻¹ E∞`` (3N,)."""
     n = pos.shape[0]
     m = translational_mobility(pos, walls, h)
-    u = _free_stream(pos, flow, True)
+    u = bead_free_stream(pos, flow, True)
     mus, mes = stresslet_matrices(pos)
     low = np.linalg.cholesky(-mes)
     y = np.ascontiguousarray(mus.T)  # (5N, 3N) → L⁻¹ M^USᵀ, so M^US (LLᵀ)⁻¹ M^USᵀ = YᵀY
     forward_substitute(low, y)
     m -= y.T @ y
-    e = _ambient_strain(pos, flow).reshape((5 * n, 1))
+    e = bead_ambient_strain(pos, flow).reshape((5 * n, 1))
     forward_substitute(low, e)
     u += y.T @ e.reshape(5 * n)
     return m, u
@@ -95,14 +71,14 @@ def fts_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nd
 def free_draining_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """``none``: ``v0(r_i) + μ0 F_i`` (N, 3)."""
     n = pos.shape[0]
-    return (_free_stream(pos, flow, False) + MU0 * force.reshape(3 * n)).reshape((n, 3))
+    return (bead_free_stream(pos, flow, False) + MU0 * force.reshape(3 * n)).reshape((n, 3))
 
 
 @nb.njit(cache=True, error_model="numpy")
 def rpy_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """``rpy``: ``v0 + Faxén + M^UF F`` (N, 3)."""
     n = pos.shape[0]
-    u = _free_stream(pos, flow, True) + translational_mobility(pos, walls, h) @ force.reshape(3 * n)
+    u = bead_free_stream(pos, flow, True) + translational_mobility(pos, walls, h) @ force.reshape(3 * n)
     return u.reshape((n, 3))
 
 
@@ -111,10 +87,10 @@ def fts_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow
     """``fts``: ``v0 + Faxén + M^UF F + M^US S`` with the stresslets S of rigid beads (N, 3)."""
     n = pos.shape[0]
     f = force.reshape(3 * n)
-    u = _free_stream(pos, flow, True) + translational_mobility(pos, walls, h) @ f
+    u = bead_free_stream(pos, flow, True) + translational_mobility(pos, walls, h) @ f
     mus, mes = stresslet_matrices(pos)
     low = np.linalg.cholesky(-mes)
-    rhs = _ambient_strain(pos, flow) - mus.T @ f  # E∞ + M^EF F
+    rhs = bead_ambient_strain(pos, flow) - mus.T @ f  # E∞ + M^EF F
     s = cholesky_solve(low, rhs.reshape((5 * n, 1)))  # S = (LLᵀ)⁻¹ (E∞ + M^EF F)
     u += mus @ s.reshape(5 * n)
     return u.reshape((n, 3))
@@ -223,5 +199,5 @@ def bead_stresslets(pos: np.ndarray, force: np.ndarray, flow: np.ndarray) -> np.
     n = pos.shape[0]
     mus, mes = stresslet_matrices(pos)
     low = np.linalg.cholesky(-mes)
-    rhs = _ambient_strain(pos, flow) - mus.T @ force.reshape(3 * n)
+    rhs = bead_ambient_strain(pos, flow) - mus.T @ force.reshape(3 * n)
     return cholesky_solve(low, rhs.reshape((5 * n, 1))).reshape((n, 5))

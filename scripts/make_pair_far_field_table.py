@@ -8,7 +8,7 @@ same tensor form as the exact two-sphere resistance, fixed by the 22 scalar func
 distance alone. This script
 
 1. computes R_2B,∞ at Chebyshev nodes of r ∈ [2a, 6a] (contact to the end of the lubrication switch-off),
-   by inverting `stokesian.grand_mobility` of the pair, and reads the 22 scalars off it by least squares
+   by inverting the pair's grand mobility (`stokesian.pair_far_field_resistance`), and reads the 22 scalars off it by least squares
    on the tensor forms `lubrication._pair_matrix` builds (checking that the matrix lies in their span);
 2. fits a Chebyshev series of degree ``--degree`` to each scalar;
 3. checks the series against direct inverses at random distances and orientations (max error printed,
@@ -35,10 +35,9 @@ A = BEAD_RADIUS
 
 def far_field_pair_resistance(rvec: np.ndarray) -> np.ndarray:
     """R_2B,∞ (22, 22) of two beads at separation ``rvec`` (1 → 2), Jeffrey–Onishi strain convention."""
-    two = np.array([[0.0, 0.0, 0.0], rvec])
-    r2 = np.linalg.inv(stokesian.grand_mobility(two, False, 50.0))
-    stokesian._flip_strain(r2)
-    return r2
+    out = np.empty((22, 22))
+    stokesian.pair_far_field_resistance(np.asarray(rvec, dtype=float), out)
+    return out
 
 
 def tensor_forms(rvec: np.ndarray) -> np.ndarray:

@@ -120,7 +120,7 @@ def test_grand_mobility_matches_the_symbolic_reference(spacing):
 def test_pair_far_field_series_is_the_inverse_of_the_pair_grand_mobility():
     """The tabulated R_2B,∞ (22 scalars of r, Chebyshev series) against direct inverses, any orientation."""
     from fibersim import pair_far_field as pff
-    from fibersim.stokesian import _flip_strain
+    from fibersim.stokesian import pair_far_field_resistance
 
     assert pff.HAVE_TABLE and pff.COEFFICIENTS.shape[0] == 22
     rng = np.random.default_rng(7)
@@ -128,8 +128,8 @@ def test_pair_far_field_series_is_the_inverse_of_the_pair_grand_mobility():
     for r in np.r_[pff.R_MIN, pff.R_MAX, rng.uniform(pff.R_MIN, pff.R_MAX, 30)]:
         d = rng.normal(size=3)
         rv = r * d / np.linalg.norm(d)
-        direct = np.linalg.inv(grand_mobility(np.array([[0.0, 0.0, 0.0], rv]), False, 50.0))
-        _flip_strain(direct)
+        direct = np.empty((22, 22))
+        pair_far_field_resistance(rv, direct)
         pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f)
         lub._pair_matrix(rv, f, a, eta, True, blk)
         np.testing.assert_allclose(blk, direct, rtol=0, atol=1e-12 * np.abs(direct).max())
