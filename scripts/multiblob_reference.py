@@ -1,0 +1,388 @@
+"""A many-body reference beyond the force–torque–stresslet far field (issue 8): rigid multiblob beads.
+
+Each bead of radius a is a rigid shell of ``n_blobs`` small blobs (icosahedral: 12, 42, 162) whose
+pairwise RPY / Rotne–Prager–Blake mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the
+bead's higher multipoles and their many-body reflections, walls included, to the shell's resolution
+(Usabiaga et al., "Hydrodynamics of suspensions of passive and active rigid particles: a rigid multiblob
+approach", CAMCoS 11, 217, 2016). The shell is calibrated so a lone bead has the exact translational
+mobility 1/(6πηa).
+
+Combined with the `sd` level (``MB-SD``): the `sd` resistance plus the shells' *irreducible many-body*
+part minus the FTS far field's,
+
+    R_MB-SD = R_SD + (R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)]
+                   − Σ_all pairs [(R_2,mb − R_1,mb²) − (R_2,ff − R_1,exact²)]
+
+with R_ff the FTS far-field resistance (J G⁻¹ J of `fibersim.stokesian`, all wall images), R_1(z) a lone
+bead with the walls, R_2 − R_1² a free pair's resistance minus its two lone beads'. Every one-body (bead and
+walls) and free two-body term stays `sd`'s (exact near contact, FTS far field beyond), so the change is
+the many-body part only — three beads and more, a pair with a wall — resolved by the shells instead of
+truncated at the stresslet. It converges with the shell resolution where the shells' own two-body terms
+do not (they are worse than the FTS far field below 642 blobs). Only the (U, Ω) rows are needed:
+the (U, Ω)–(U, Ω) block and the (U, Ω)–E∞ block. Beads are force-given and torque-free as in `sd`.
+
+A check, not a level: ~40 ms per velocity evaluation for N = 10 at 42 blobs. Usage:
+
+    python scripts/multiblob_reference.py orbit A z0 [--blobs 12 42] [--flips-before 30]
+        (the sd periodic orbit near z0, then U_cm,z of sd and MB-SD along one flip)
+    python scripts/multiblob_reference.py drift A z0 --blobs 12 [--flips 4]
+        (MB-SD dynamics from the sd orbit's state, scipy Radau; the drift per flip against sd's)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from functools import cache
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import brentq
+
+import fibersim as fs
+from fibersim import stokesian as sdm
+from fibersim.flow import bead_ambient_strain, bead_free_stream
+from fibersim.rpy import translational_mobility
+from fibersim.units import BEAD_RADIUS, MU0, VISCOSITY
+
+A = BEAD_RADIUS
+_S2, _S6 = np.sqrt(2.0), np.sqrt(6.0)
+#: the 5-basis of symmetric traceless tensors of `fibersim.stresslets`
+STRAIN_BASIS = np.zeros((5, 3, 3))
+STRAIN_BASIS[0][0, 0], STRAIN_BASIS[0][1, 1] = 1 / _S2, -1 / _S2
+STRAIN_BASIS[1][2, 2], STRAIN_BASIS[1][0, 0], STRAIN_BASIS[1][1, 1] = 2 / _S6, -1 / _S6, -1 / _S6
+STRAIN_BASIS[2][0, 1] = STRAIN_BASIS[2][1, 0] = 1 / _S2
+STRAIN_BASIS[3][0, 2] = STRAIN_BASIS[3][2, 0] = 1 / _S2
+STRAIN_BASIS[4][1, 2] = STRAIN_BASIS[4][2, 1] = 1 / _S2
+
+
+# ----------------------------------------------------------------------------- the shell of blobs
+
+
+def icosphere(n_blobs: int) -> np.ndarray:
+    """Unit vectors (n_blobs, 3) of an icosahedron subdivided to 12, 42, 162 or 642 vertices."""
+    p = (1 + 5**0.5) / 2
+    v = [(-1, p, 0), (1, p, 0), (-1, -p, 0), (1, -p, 0), (0, -1, p), (0, 1, p),
+         (0, -1, -p), (0, 1, -p), (p, 0, -1), (p, 0, 1), (-p, 0, -1), (-p, 0, 1)]  # fmt: skip
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
+         (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5),
+         (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]  # fmt: skip
+    verts = [np.array(x, float) / np.linalg.norm(x) for x in v]
+    while len(verts) < n_blobs:
+        mid: dict = {}
+        nf = []
+        for a, b, c in f:
+            ids = []
+            for i, j in ((a, b), (b, c), (c, a)):
+                key = (min(i, j), max(i, j))
+                if key not in mid:
+                    m = verts[i] + verts[j]
+                    verts.append(m / np.linalg.norm(m))
+                    mid[key] = len(verts) - 1
+                ids.append(mid[key])
+            nf += [(a, ids[0], ids[2]), (b, ids[1], ids[0]), (c, ids[2], ids[1]), tuple(ids)]
+        f = nf
+    if len(verts) != n_blobs:
+        raise ValueError(f"n_blobs must be one of 12, 42, 162, 642 (got {n_blobs})")
+    return np.array(verts)
+
+
+def blob_mobility(blobs: np.ndarray, a_blob: float, walls: bool, h: float) -> np.ndarray:
+    """RPY (+ both walls' Rotne–Prager–Blake) mobility (3B, 3B) of blobs of radius a_blob at (B, 3).
+
+    `fibersim.rpy` is written for radius a; the mobility is homogeneous of degree −1 in lengths, so
+    M(r; a_b) = (a / a_b) M(r a / a_b; a).
+    """
+    s = A / a_blob
+    return s * translational_mobility(np.ascontiguousarray(blobs * s), walls, h * s)
+
+
+@cache
+def shell(n_blobs: int) -> tuple[np.ndarray, float]:
+    """Blob offsets (n_blobs, 3) and blob radius of a shell whose lone-bead mobility is exactly μ0 (free space).
+
+    The blob radius is half the nearest-neighbour spacing on the shell; the shell radius is solved for.
+    """
+    u = icosphere(n_blobs)
+    d = np.linalg.norm(u[:, None] - u[None], axis=-1)
+    nn = d[d > 1e-12].min()
+
+    def mobility_error(rs: float) -> float:
+        q, ab = rs * u, 0.5 * nn * rs
+        k = np.tile(np.eye(3), (n_blobs, 1))
+        r = k.T @ np.linalg.solve(blob_mobility(q, ab, False, 1.0), k)
+        return 1.0 / r[0, 0] - MU0
+
+    rs = brentq(mobility_error, 0.2 * A, 1.5 * A, xtol=1e-14)
+    return rs * u, 0.5 * nn * rs
+
+
+def _rigid_maps(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For one bead's blob offsets q (B, 3): K (3B, 6) mapping (U, Ω) to blob velocities, and
+    P (3B, 5) the blob velocities E_m q of the five basis strains."""
+    nb_ = q.shape[0]
+    k = np.zeros((3 * nb_, 6))
+    for b in range(nb_):
+        k[3 * b : 3 * b + 3, :3] = np.eye(3)
+        x, y, z = q[b]
+        k[3 * b : 3 * b + 3, 3:] = -np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])  # Ω × q = −[q]× Ω
+    p = np.einsum("mij,bj->bim", STRAIN_BASIS, q).reshape(3 * nb_, 5)
+    return k, p
+
+
+def multiblob_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(U, Ω) rows of the multiblob resistance: R_VV (6N, 6N) and R_VE (6N, 5N) (force on held beads by E∞)."""
+    q, ab = shell(n_blobs)
+    n, nb_ = pos.shape[0], q.shape[0]
+    blobs = (pos[:, None, :] + q[None]).reshape(-1, 3)
+    m = blob_mobility(blobs, ab, walls, h)
+    k1, p1 = _rigid_maps(q)
+    kk = sla.block_diag(*([k1] * n))
+    pp = sla.block_diag(*([p1] * n))
+    sol = sla.cho_solve(sla.cho_factor(m, lower=True, check_finite=False), np.hstack([kk, pp]), check_finite=False)
+    r = kk.T @ sol
+    del nb_
+    return r[:, : 6 * n], r[:, 6 * n :]
+
+
+# ----------------------------------------------------------------------------- the FTS / sd counterparts
+
+
+def _vv_ve(res11: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(U, Ω) rows of a bead-major 11N resistance (Jeffrey–Onishi convention, as `fibersim.stokesian`)."""
+    n = res11.shape[0] // 11
+    vi = np.array([11 * i + k for i in range(n) for k in range(6)])
+    ei = np.array([11 * i + 6 + k for i in range(n) for k in range(5)])
+    return res11[np.ix_(vi, vi)], res11[np.ix_(vi, ei)]
+
+
+def far_field_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """The FTS far-field resistance J G⁻¹ J (11N, 11N) of `fibersim.stokesian`."""
+    r = np.linalg.inv(sdm.grand_mobility(np.ascontiguousarray(pos), walls, h))
+    sdm._flip_strain(r)
+    return r
+
+
+def single_exact() -> tuple[np.ndarray, np.ndarray]:
+    """A lone bead's exact (U, Ω) resistance (6, 6) and strain coupling (6, 5) (zero)."""
+    pe = np.pi * VISCOSITY
+    return np.diag([6 * pe * A] * 3 + [8 * pe * A**3] * 3), np.zeros((6, 5))
+
+
+def _lone_bead(z: float, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A lone bead at height z: multiblob (VV, VE) and FTS far-field (VV, VE) (with the walls' images)."""
+    p1 = np.array([[0.0, 0.0, z]])
+    mvv, mve = multiblob_resistance(p1, n_blobs, walls, h)
+    fvv, fve = _vv_ve(far_field_resistance(p1, walls, h))
+    return mvv, mve, fvv, fve
+
+
+def _pair_two_body(rv: np.ndarray, n_blobs: int) -> tuple[np.ndarray, np.ndarray]:
+    """A free pair's two-body part, multiblob minus FTS far field: (R_2,mb − R_1,mb²) − (R_2,ff − R_1,exact²)."""
+    r1vv, r1ve = multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
+    exvv, _ = single_exact()
+    mbvv, mbve = multiblob_resistance(np.array([np.zeros(3), rv]), n_blobs, False, 1.0)
+    r22 = np.empty((22, 22))
+    sdm.pair_far_field_resistance(np.ascontiguousarray(rv), r22)
+    ffvv, ffve = _vv_ve(r22)
+    dvv = (mbvv - sla.block_diag(r1vv, r1vv)) - (ffvv - sla.block_diag(exvv, exvv))
+    dve = (mbve - sla.block_diag(r1ve, r1ve)) - ffve
+    return dvv, dve
+
+
+def mbsd_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(U, Ω) rows of R_MB-SD (6N, 6N) and (6N, 5N): `sd` plus the multiblob's irreducible many-body part.
+
+    R_MB-SD = R_SD + (R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_all pairs [two-body part, mb − ff]:
+    every one-body (a bead and the walls) and free two-body term of the shells is replaced by the FTS far
+    field's, which `sd` then makes exact where it matters, so what is left of the shells is the part of
+    three beads and more, and of a pair with a wall.
+    """
+    pos = np.ascontiguousarray(pos, dtype=float)
+    n = pos.shape[0]
+    sdvv, sdve = _vv_ve(sdm.sd_resistance(pos, walls, h))
+    ffvv, ffve = _vv_ve(far_field_resistance(pos, walls, h))
+    mbvv, mbve = multiblob_resistance(pos, n_blobs, walls, h)
+    vv = sdvv + (mbvv - ffvv)
+    ve = sdve + (mbve - ffve)
+    for i in range(n):
+        s = slice(6 * i, 6 * i + 6)
+        m1vv, m1ve, f1vv, f1ve = _lone_bead(pos[i, 2], n_blobs, walls, h)
+        vv[s, s] -= m1vv - f1vv
+        ve[s, 5 * i : 5 * i + 5] -= m1ve - f1ve
+    for i in range(n):
+        for j in range(i + 1, n):
+            dvv, dve = _pair_two_body(pos[j] - pos[i], n_blobs)
+            rows = np.r_[6 * i : 6 * i + 6, 6 * j : 6 * j + 6]
+            cols = np.r_[5 * i : 5 * i + 5, 5 * j : 5 * j + 5]
+            vv[np.ix_(rows, rows)] -= dvv
+            ve[np.ix_(rows, cols)] -= dve
+    return 0.5 * (vv + vv.T), ve
+
+
+def velocity(pos: np.ndarray, force: np.ndarray, resist, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """Bead velocities (N, 3) of force-given, torque-free beads for a (U, Ω)-row resistance ``resist(pos)``."""
+    pos = np.ascontiguousarray(pos, dtype=float)
+    n = pos.shape[0]
+    vv, ve = resist(pos)
+    rhs = ve @ bead_ambient_strain(pos, flow)
+    for i in range(n):
+        rhs[6 * i : 6 * i + 3] += force[i]
+    v = np.linalg.solve(vv, rhs).reshape(n, 6)[:, :3]
+    return v + bead_free_stream(pos, flow, True).reshape(n, 3)
+
+
+def sd_resistance_rows(walls: bool, h: float):
+    """``resist(pos)`` of the `sd` level itself (the reference's baseline)."""
+    return lambda pos: _vv_ve(sdm.sd_resistance(pos, walls, h))
+
+
+def mbsd_resistance_rows(n_blobs: int, walls: bool, h: float):
+    """``resist(pos)`` of MB-SD at a shell resolution."""
+    return lambda pos: mbsd_resistance(pos, n_blobs, walls, h)
+
+
+# ----------------------------------------------------------------------------- experiments
+
+
+def periodic_state(a_bend: float, z0: float, flips: int) -> tuple[fs.Simulation, np.ndarray, np.ndarray]:
+    """An `sd` run from a straight fiber at z0 through ``flips`` flips; then one more flip sampled every 1 t0."""
+    sim = fs.Simulation(fs.FiberModel(N=10, A=a_bend, z0=z0, hydrodynamics="sd"))
+    while len(sim.flips) < flips:
+        sim.advance(sim.time + 500.0, 500.0)
+    n0 = len(sim.flips)
+    t_start = sim.flips[-1].time
+    sim2 = fs.Simulation(sim.model, positions=sim.flips[-1].positions, time=t_start)
+    ts, ps = [], []
+    while len(sim2.flips) < 2:  # the flip at the start may be found again; sample to the next one
+        t, p = sim2.advance(sim2.time + 50.0, 1.0)
+        ts.append(t)
+        ps.append(p)
+    del n0
+    t, p = np.concatenate(ts), np.concatenate(ps)
+    keep = t <= sim2.flips[-1].time
+    return sim2, t[keep], p[keep]
+
+
+def orbit(args) -> None:
+    """U_cm,z of sd and of MB-SD along one sd flip near the plane; the integrated difference per flip."""
+    model = fs.FiberModel(N=10, A=args.A, z0=args.z0, hydrodynamics="sd")
+    flow = model.flow.coefficients
+    sim, t, p = periodic_state(args.A, args.z0, args.flips_before)
+    z_f = [f.z_f for f in sim.flips]
+    print(f"A={args.A} z0={args.z0}: one flip {t[0]:.1f}–{t[-1]:.1f} ({len(t)} samples), z_f {z_f}")
+    res = {"A": args.A, "z0": args.z0, "t": t.tolist(), "z_f": z_f}
+    for name, resist in [("sd", sd_resistance_rows(True, model.h))] + [
+        (f"mb{nb_}", mbsd_resistance_rows(nb_, True, model.h)) for nb_ in args.blobs
+    ]:
+        t0 = time.perf_counter()
+        u = np.array([
+            velocity(pi, fs.forces.elastic_force(np.ascontiguousarray(pi), model.k, model.l0, model.A), resist,
+                     True, model.h, flow).mean(axis=0) for pi in p[:: args.every]
+        ])  # fmt: skip
+        dt = time.perf_counter() - t0
+        tt = t[:: args.every]
+        zint = float(np.trapezoid(u[:, 2], tt))
+        res[name] = {"ucm": u.tolist(), "dz": zint, "s_per_eval": dt / len(tt)}
+        print(f"  {name}: ∫U_cm,z dt over the flip = {zint:+.6f}   ({dt / len(tt) * 1e3:.1f} ms per evaluation)")
+        sys.stdout.flush()
+    if args.out:
+        with open(args.out, "a") as fh:
+            fh.write(json.dumps({"kind": "orbit", **res}) + "\n")
+
+
+def radau_flips(
+    pos0: np.ndarray, t0: float, model: fs.FiberModel, resist, flips: int, t_max: float, rtol: float
+) -> dict:
+    """Integrate dr/dt = U (``resist``) with scipy's Radau from pos0 until ``flips`` flips; flip times and z_f.
+
+    The Jacobian is the `sd` level's W-method Jacobian (M K + ∂v0/∂r): exact enough for Radau's Newton steps.
+    """
+    from scipy.integrate import solve_ivp
+
+    from fibersim import integrate as ig
+    from fibersim.observables import distance_to_wall
+
+    n, h, flow = model.N, model.h, model.flow.coefficients
+    elastic = np.array([model.k, model.l0, model.A])
+    code = model.hydro_code
+
+    def fun(_t, y):
+        pos = y.reshape(n, 3)
+        f = fs.forces.elastic_force(np.ascontiguousarray(pos), model.k, model.l0, model.A)
+        return velocity(pos, f, resist, model.walls, h, flow).ravel()
+
+    def jac(_t, y):
+        return ig.rhs_and_jacobian(np.ascontiguousarray(y), code, model.walls, h, flow, elastic)[1]
+
+    def flip(_t, y):
+        return ig.flip_function(np.ascontiguousarray(y))
+
+    y0 = np.array(pos0, dtype=float)
+    y0[:, 0] -= y0[:, 0].mean()
+    out_t, out_z, t, y = [], [], t0, y0.ravel()
+    w0 = time.perf_counter()
+    nfev = 0
+    while len(out_t) < flips and t < t0 + t_max:
+        sol = solve_ivp(fun, (t, t + 200.0), y, method="Radau", jac=jac, rtol=rtol, atol=rtol,
+                        events=flip)  # fmt: skip
+        nfev += sol.nfev
+        for te, ye in zip(sol.t_events[0], sol.y_events[0], strict=True):
+            if te > t0 + 1.0:
+                out_t.append(float(te))
+                out_z.append(float(distance_to_wall(ye.reshape(n, 3), h)))
+        t, y = float(sol.t[-1]), sol.y[:, -1]
+        y = y.reshape(n, 3)
+        y[:, 0] -= y[:, 0].mean()
+        y = y.ravel()
+        print(f"    t = {t:.0f}: {len(out_t)} flips, {nfev} evaluations, {time.perf_counter() - w0:.0f} s")
+        sys.stdout.flush()
+    return {"t_f": out_t, "z_f": out_z, "nfev": nfev, "wall_s": time.perf_counter() - w0}
+
+
+def drift(args) -> None:
+    """From a flip on the sd periodic orbit near z0: z_f over ``--flips`` more flips, sd and MB-SD (Radau)."""
+    model = fs.FiberModel(N=10, A=args.A, z0=args.z0, hydrodynamics="sd")
+    sim, _, _ = periodic_state(args.A, args.z0, args.flips_before)
+    start = sim.flips[0]
+    print(f"A={args.A} z0={args.z0}: start at the flip t = {start.time:.1f}, z_f = {start.z_f:.6f}")
+    res = {"A": args.A, "z0": args.z0, "t_start": start.time, "z_start": start.z_f, "rtol": args.rtol}
+    runs = [("sd-radau", sd_resistance_rows(True, model.h))] if args.check else []
+    runs += [(f"mb{nb_}", mbsd_resistance_rows(nb_, True, model.h)) for nb_ in args.blobs]
+    ref = fs.Simulation(model, positions=start.positions, time=start.time)
+    while len([f for f in ref.flips if f.time > start.time + 1.0]) < args.flips:
+        ref.advance(ref.time + 200.0, 200.0)
+    fl = [f for f in ref.flips if f.time > start.time + 1.0][: args.flips]
+    res["sd"] = {"t_f": [f.time for f in fl], "z_f": [f.z_f for f in fl]}
+    print(f"  sd (stepper): z_f {[round(f.z_f, 6) for f in fl]}")
+    for name, resist in runs:
+        t_max = args.t_max or 3000.0 * args.flips
+        r = radau_flips(start.positions, start.time, model, resist, args.flips, t_max, args.rtol)
+        res[name] = r
+        print(f"  {name}: z_f {[round(z, 6) for z in r['z_f']]}  ({r['nfev']} evaluations, {r['wall_s']:.0f} s)")
+        if args.out:
+            with open(args.out, "a") as fh:
+                fh.write(json.dumps({"kind": "drift", "name": name, **res}) + "\n")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("what", choices=["orbit", "drift"])
+    p.add_argument("A", type=float)
+    p.add_argument("z0", type=float)
+    p.add_argument("--blobs", type=int, nargs="*", default=[12, 42])
+    p.add_argument("--flips", type=int, default=4)
+    p.add_argument("--every", type=int, default=1)
+    p.add_argument("--flips-before", type=int, default=30)
+    p.add_argument("--t-max", type=float, default=0.0, help="t0 of MB-SD at most (default 3000 per flip)")
+    p.add_argument("--rtol", type=float, default=1e-8, help="Radau's rtol = atol")
+    p.add_argument("--check", action="store_true", help="also integrate sd itself with Radau (the baseline)")
+    p.add_argument("--out", default="")
+    args = p.parse_args()
+    {"orbit": orbit, "drift": drift}[args.what](args)
+
+
+if __name__ == "__main__":
+    main()

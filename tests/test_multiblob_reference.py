@@ -1,0 +1,95 @@
+"""The multiblob many-body reference of issue 8 (`scripts/multiblob_reference.py`): what it must get right
+before its migration figures (docs/validation.md §3c "Fourth session") can be trusted."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+mb = pytest.importorskip("multiblob_reference")
+
+from fibersim import lubrication as lub  # noqa: E402
+from fibersim.units import VISCOSITY  # noqa: E402
+
+PE = np.pi * VISCOSITY
+H = 50.0
+
+
+def bent_fiber() -> np.ndarray:
+    """An N = 10 fiber near the lower wall: an arc of radius 8 with bonds of l0 = 1.01, tilted by 0.3 rad."""
+    phi = 2 * np.arcsin(0.505 / 8.0) * (np.arange(10) - 4.5) + 0.3
+    return np.column_stack([8 * np.sin(phi), np.zeros(10), 7.9 - 8 * np.cos(phi) + 8 * np.cos(0.3)])
+
+
+@pytest.mark.parametrize("n_blobs", [12, 42, 162])
+def test_a_lone_shell_has_the_exact_translational_mobility_and_no_strain_coupling(n_blobs):
+    vv, ve = mb.multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
+    np.testing.assert_allclose(np.diag(vv)[:3], 6 * PE * 0.5, rtol=1e-12)
+    np.testing.assert_allclose(vv[:3, :3], np.diag(np.diag(vv)[:3]), atol=1e-12)
+    assert np.abs(ve).max() < 1e-12  # a centrosymmetric body: no force or torque from a pure strain
+
+
+def test_shell_rotation_and_pair_interaction_converge_to_the_exact_sphere():
+    """Rotational drag of a lone shell → 8πηa³ and a free pair's interaction → Jeffrey–Onishi, errors
+    falling with the number of blobs (the shells are a discretisation of the sphere, not a model of it)."""
+    rv = np.array([1.212, 0.0, 1.616])  # r = 2.02: second neighbours
+    ex22 = lub.pair_resistance_matrix(rv, "FTS", "exact")
+    exvv, _ = mb._vv_ve(ex22)
+    one = np.diag([6 * PE * 0.5] * 3 + [8 * PE * 0.125] * 3)
+    ex_int = exvv - sla.block_diag(one, one)
+    rot_err, pair_err = [], []
+    for n_blobs in (12, 42, 162):
+        r1, _ = mb.multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
+        rot_err.append(abs(r1[3, 3] / (8 * PE * 0.125) - 1))
+        r2, _ = mb.multiblob_resistance(np.array([np.zeros(3), rv]), n_blobs, False, 1.0)
+        pair_err.append(np.abs(r2 - sla.block_diag(r1, r1) - ex_int).max() / np.abs(ex_int).max())
+    assert rot_err[0] > rot_err[1] > rot_err[2] and rot_err[2] < 0.02, rot_err
+    assert pair_err[0] > pair_err[1] > pair_err[2] and pair_err[2] < 2e-3, pair_err
+
+
+@pytest.mark.parametrize(
+    "pos, walls",
+    [
+        (np.array([[0.0, 0.0, 3.0]]), True),  # one bead and the walls: a one-body term
+        (np.array([[0.0, 0.0, 5.0], [0.6, 0.0, 5.8]]), False),  # a free pair: a two-body term
+        (np.array([[0.0, 0.0, 5.0], [1.01, 0.0, 5.0]]), False),  # a lubricated free pair
+    ],
+)
+def test_the_reference_changes_nothing_below_three_bodies(pos, walls):
+    """MB-SD replaces only the many-body part: with one bead and the walls, or two free beads, it is `sd`."""
+    sd_vv, sd_ve = mb._vv_ve(mb.sdm.sd_resistance(np.ascontiguousarray(pos), walls, H))
+    vv, ve = mb.mbsd_resistance(pos, 12, walls, H)
+    np.testing.assert_allclose(vv, sd_vv, rtol=0, atol=1e-12 * np.abs(sd_vv).max())
+    np.testing.assert_allclose(ve, sd_ve, rtol=0, atol=1e-12)
+
+
+def test_the_many_body_change_converges_with_the_shells_and_stays_positive_definite():
+    pos = bent_fiber()
+    sd_vv, _ = mb._vv_ve(mb.sdm.sd_resistance(np.ascontiguousarray(pos), True, H))
+    change = {}
+    for n_blobs in (12, 42, 162):
+        vv, _ = mb.mbsd_resistance(pos, n_blobs, True, H)
+        assert np.linalg.eigvalsh(vv).min() > 0
+        change[n_blobs] = vv - sd_vv
+    size = np.abs(change[162]).max()
+    assert size > 0.01 * 6 * PE * 0.5  # a real change, > 1 % of a bead's drag: the FTS far field misses it
+    d12 = np.abs(change[12] - change[162]).max()
+    d42 = np.abs(change[42] - change[162]).max()
+    assert d42 < 0.5 * d12 and d42 < 0.25 * size, (d12, d42, size)  # measured: 0.34, 0.094 of 0.454
+
+
+def test_reference_velocities_are_sd_for_a_lone_bead_in_the_flow():
+    """A force-free, torque-free lone bead moves with v0 + Faxén at both levels (the velocity route)."""
+    import fibersim as fs
+
+    model = fs.FiberModel(N=10, A=0.5, z0=8.0)
+    pos = np.array([[0.0, 0.0, 8.0]])
+    u = mb.velocity(pos, np.zeros((1, 3)), mb.mbsd_resistance_rows(12, True, H), True, H, model.flow.coefficients)
+    u_sd = mb.velocity(pos, np.zeros((1, 3)), mb.sd_resistance_rows(True, H), True, H, model.flow.coefficients)
+    np.testing.assert_allclose(u, u_sd, atol=1e-14)
+    assert u[0, 0] > 0 and abs(u[0, 2]) < 1e-3 * u[0, 0]
