@@ -21,12 +21,14 @@ truncated at the stresslet. It converges with the shell resolution where the she
 do not (they are worse than the FTS far field below 642 blobs). Only the (U, Ω) rows are needed:
 the (U, Ω)–(U, Ω) block and the (U, Ω)–E∞ block. Beads are force-given and torque-free as in `sd`.
 
-A check, not a level: ~40 ms per velocity evaluation for N = 10 at 42 blobs. Usage:
+A check, not a level: ~36 ms per velocity evaluation for N = 10 at 12 blobs, ~140 ms at 42 (`sd`: 0.5 ms). Usage:
 
     python scripts/multiblob_reference.py orbit A z0 [--blobs 12 42] [--flips-before 30]
         (the sd periodic orbit near z0, then U_cm,z of sd and MB-SD along one flip)
     python scripts/multiblob_reference.py drift A z0 --blobs 12 [--flips 4]
         (MB-SD dynamics from the sd orbit's state, scipy Radau; the drift per flip against sd's)
+    python scripts/multiblob_reference.py summary [docs/data/multiblob_drift.jsonl]
+        (the planes fitted to the drift runs, as Markdown)
 """
 
 from __future__ import annotations
@@ -222,6 +224,36 @@ def mbsd_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tup
     return 0.5 * (vv + vv.T), ve
 
 
+def triplet_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(U, Ω) rows of `sd` plus only the consecutive triplets' many-body parts (free space), as a three-body
+    correction would add them: R_SD + Σ_s [R_MB-SD − R_SD](beads s, s+1, s+2)."""
+    pos = np.ascontiguousarray(pos, dtype=float)
+    vv, ve = _vv_ve(sdm.sd_resistance(pos, walls, h))
+    m1vv, m1ve = multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
+    exvv, exve = single_exact()
+    two = {}
+    for s in range(pos.shape[0] - 2):
+        sub = np.ascontiguousarray(pos[s : s + 3])
+        bvv, bve = multiblob_resistance(sub, n_blobs, False, h)
+        fvv, fve = _vv_ve(far_field_resistance(sub, False, h))
+        dvv, dve = bvv - fvv, bve - fve
+        for k in range(3):
+            dvv[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] -= m1vv - exvv
+            dve[6 * k : 6 * k + 6, 5 * k : 5 * k + 5] -= m1ve - exve
+        for k, m in ((0, 1), (1, 2), (0, 2)):
+            key = (s + k, s + m)
+            if key not in two:
+                two[key] = _pair_two_body(pos[s + m] - pos[s + k], n_blobs)
+            pvv, pve = two[key]
+            rows, cols = np.r_[6 * k : 6 * k + 6, 6 * m : 6 * m + 6], np.r_[5 * k : 5 * k + 5, 5 * m : 5 * m + 5]
+            dvv[np.ix_(rows, rows)] -= pvv
+            dve[np.ix_(rows, cols)] -= pve
+        rows, cols = np.r_[6 * s : 6 * s + 18], np.r_[5 * s : 5 * s + 15]
+        vv[np.ix_(rows, rows)] += dvv
+        ve[np.ix_(rows, cols)] += dve
+    return 0.5 * (vv + vv.T), ve
+
+
 def velocity(pos: np.ndarray, force: np.ndarray, resist, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """Bead velocities (N, 3) of force-given, torque-free beads for a (U, Ω)-row resistance ``resist(pos)``."""
     pos = np.ascontiguousarray(pos, dtype=float)
@@ -351,6 +383,7 @@ def drift(args) -> None:
     res = {"A": args.A, "z0": args.z0, "t_start": start.time, "z_start": start.z_f, "rtol": args.rtol}
     runs = [("sd-radau", sd_resistance_rows(True, model.h))] if args.check else []
     runs += [(f"mb{nb_}", mbsd_resistance_rows(nb_, True, model.h)) for nb_ in args.blobs]
+    runs += [(f"tri{nb_}", lambda p, nb_=nb_: triplet_resistance(p, nb_, True, model.h)) for nb_ in args.triplets]
     ref = fs.Simulation(model, positions=start.positions, time=start.time)
     while len([f for f in ref.flips if f.time > start.time + 1.0]) < args.flips:
         ref.advance(ref.time + 200.0, 200.0)
@@ -367,7 +400,50 @@ def drift(args) -> None:
                 fh.write(json.dumps({"kind": "drift", "name": name, **res}) + "\n")
 
 
+def fit_plane(z_f: list[float], skip: int = 2) -> tuple[float, float, float]:
+    """The plane z_c, its fit error and the contraction q of ``z_n = z_c − B qⁿ`` fitted to flips skip… ."""
+    from scipy.optimize import curve_fit
+
+    z = np.asarray(z_f, dtype=float)
+    n = np.arange(z.size)
+    guess = (z[-1] + 5.0 * (z[-1] - z[-2]), z[-1] - z[skip], 0.85)
+    p, cov = curve_fit(lambda k, zc, b, q: zc - b * q**k, n[skip:], z[skip:], p0=guess, maxfev=20000)
+    return float(p[0]), float(np.sqrt(cov[0, 0])), float(p[2])
+
+
+def summary(path: str) -> str:
+    """Markdown rows: per drift run, the `sd` plane it starts from, the MB-SD plane fitted, the paper's."""
+    from fibersim.reference import PAPER_ZC_N10_WALLS
+
+    found = []
+    rows = [
+        "| A | blobs | flips | `sd` plane (start) | MB-SD last z_f | MB-SD plane (fit) | q | shift | paper | MB-SD vs paper |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for line in open(path):
+        r = json.loads(line)
+        if r.get("kind") != "drift" or r["name"].startswith("sd") or len(r[r["name"]]["z_f"]) < 5:
+            continue
+        z = r[r["name"]]["z_f"]
+        zc, err, q = fit_plane(z)
+        paper = min((zp for zp, _ in PAPER_ZC_N10_WALLS.get(r["A"], [])), key=lambda zp: abs(zp - zc), default=None)
+        diff = f"{100 * (zc - paper) / paper:+.1f} %" if paper else ""
+        found.append(
+            (
+                "tri" in r["name"],
+                r["A"],
+                len(z),
+                f"| {r['A']:g} | {r['name'].replace('mb', '').replace('tri', 'triplets, ')} | {len(z)} | {r['z_start']:.3f} | {z[-1]:.3f} | {zc:.3f} "
+                f"| {q:.3f} | {zc - r['z_start']:+.3f} | {paper or ''} | {diff} |",
+            )
+        )
+    return "\n".join(rows + [row for *_, row in sorted(found)])
+
+
 def main() -> None:
+    if sys.argv[1:2] == ["summary"]:
+        print(summary(sys.argv[2] if len(sys.argv) > 2 else "docs/data/multiblob_drift.jsonl"))
+        return
     p = argparse.ArgumentParser()
     p.add_argument("what", choices=["orbit", "drift"])
     p.add_argument("A", type=float)
@@ -375,6 +451,7 @@ def main() -> None:
     p.add_argument("--blobs", type=int, nargs="*", default=[12, 42])
     p.add_argument("--flips", type=int, default=4)
     p.add_argument("--every", type=int, default=1)
+    p.add_argument("--triplets", type=int, nargs="*", default=[], help="shells for sd + consecutive triplets only")
     p.add_argument("--flips-before", type=int, default=30)
     p.add_argument("--t-max", type=float, default=0.0, help="t0 of MB-SD at most (default 3000 per flip)")
     p.add_argument("--rtol", type=float, default=1e-8, help="Radau's rtol = atol")
