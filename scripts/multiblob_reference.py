@@ -27,6 +27,8 @@ A check, not a level: ~36 ms per velocity evaluation for N = 10 at 12 blobs, ~14
         (the sd periodic orbit near z0, then U_cm,z of sd and MB-SD along one flip)
     python scripts/multiblob_reference.py drift A z0 --blobs 12 [--flips 4]
         (MB-SD dynamics from the sd orbit's state, scipy Radau; the drift per flip against sd's)
+    python scripts/multiblob_reference.py drift A z0 --blobs --triplets 12 --width 4
+        (the same with `sd` plus only the many-body parts of consecutive windows of 4 beads)
     python scripts/multiblob_reference.py summary [docs/data/multiblob_drift.jsonl]
         (the planes fitted to the drift runs, as Markdown)
 """
@@ -224,33 +226,50 @@ def mbsd_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tup
     return 0.5 * (vv + vv.T), ve
 
 
-def triplet_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(U, Ω) rows of `sd` plus only the consecutive triplets' many-body parts (free space), as a three-body
-    correction would add them: R_SD + Σ_s [R_MB-SD − R_SD](beads s, s+1, s+2)."""
-    pos = np.ascontiguousarray(pos, dtype=float)
-    vv, ve = _vv_ve(sdm.sd_resistance(pos, walls, h))
+def _window_many_body(sub: np.ndarray, n_blobs: int, h: float, two: dict, first: int) -> tuple[np.ndarray, np.ndarray]:
+    """A free window of beads' irreducible many-body part (MB-SD − `sd` of the window alone), (U, Ω) rows.
+
+    ``two`` caches the free pairs' two-body parts by global bead index (``first`` = the window's first bead).
+    """
+    n = sub.shape[0]
     m1vv, m1ve = multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
     exvv, exve = single_exact()
-    two = {}
-    for s in range(pos.shape[0] - 2):
-        sub = np.ascontiguousarray(pos[s : s + 3])
-        bvv, bve = multiblob_resistance(sub, n_blobs, False, h)
-        fvv, fve = _vv_ve(far_field_resistance(sub, False, h))
-        dvv, dve = bvv - fvv, bve - fve
-        for k in range(3):
-            dvv[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] -= m1vv - exvv
-            dve[6 * k : 6 * k + 6, 5 * k : 5 * k + 5] -= m1ve - exve
-        for k, m in ((0, 1), (1, 2), (0, 2)):
-            key = (s + k, s + m)
+    bvv, bve = multiblob_resistance(sub, n_blobs, False, h)
+    fvv, fve = _vv_ve(far_field_resistance(sub, False, h))
+    dvv, dve = bvv - fvv, bve - fve
+    for k in range(n):
+        dvv[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] -= m1vv - exvv
+        dve[6 * k : 6 * k + 6, 5 * k : 5 * k + 5] -= m1ve - exve
+    for k in range(n):
+        for m in range(k + 1, n):
+            key = (first + k, first + m)
             if key not in two:
-                two[key] = _pair_two_body(pos[s + m] - pos[s + k], n_blobs)
+                two[key] = _pair_two_body(sub[m] - sub[k], n_blobs)
             pvv, pve = two[key]
             rows, cols = np.r_[6 * k : 6 * k + 6, 6 * m : 6 * m + 6], np.r_[5 * k : 5 * k + 5, 5 * m : 5 * m + 5]
             dvv[np.ix_(rows, rows)] -= pvv
             dve[np.ix_(rows, cols)] -= pve
-        rows, cols = np.r_[6 * s : 6 * s + 18], np.r_[5 * s : 5 * s + 15]
-        vv[np.ix_(rows, rows)] += dvv
-        ve[np.ix_(rows, cols)] += dve
+    return dvv, dve
+
+
+def window_resistance(
+    pos: np.ndarray, n_blobs: int, walls: bool, h: float, width: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
+    """(U, Ω) rows of `sd` plus the many-body parts of consecutive windows of ``width`` beads (free space),
+    as a ``width``-body correction would add them: Σ over windows of ``width`` minus Σ over their overlaps
+    (windows of ``width`` − 1 from the second bead on), so each cluster inside a window counts once."""
+    pos = np.ascontiguousarray(pos, dtype=float)
+    n = pos.shape[0]
+    vv, ve = _vv_ve(sdm.sd_resistance(pos, walls, h))
+    two: dict = {}
+    terms = [(s, width, 1.0) for s in range(n - width + 1)]
+    if width > 3:
+        terms += [(s, width - 1, -1.0) for s in range(1, n - width + 1)]
+    for s, w, sign in terms:
+        dvv, dve = _window_many_body(np.ascontiguousarray(pos[s : s + w]), n_blobs, h, two, s)
+        rows, cols = np.r_[6 * s : 6 * (s + w)], np.r_[5 * s : 5 * (s + w)]
+        vv[np.ix_(rows, rows)] += sign * dvv
+        ve[np.ix_(rows, cols)] += sign * dve
     return 0.5 * (vv + vv.T), ve
 
 
@@ -383,7 +402,10 @@ def drift(args) -> None:
     res = {"A": args.A, "z0": args.z0, "t_start": start.time, "z_start": start.z_f, "rtol": args.rtol}
     runs = [("sd-radau", sd_resistance_rows(True, model.h))] if args.check else []
     runs += [(f"mb{nb_}", mbsd_resistance_rows(nb_, True, model.h)) for nb_ in args.blobs]
-    runs += [(f"tri{nb_}", lambda p, nb_=nb_: triplet_resistance(p, nb_, True, model.h)) for nb_ in args.triplets]
+    runs += [
+        (f"win{args.width}-{nb_}", lambda p, nb_=nb_: window_resistance(p, nb_, True, model.h, args.width))
+        for nb_ in args.triplets
+    ]
     ref = fs.Simulation(model, positions=start.positions, time=start.time)
     while len([f for f in ref.flips if f.time > start.time + 1.0]) < args.flips:
         ref.advance(ref.time + 200.0, 200.0)
@@ -411,6 +433,14 @@ def fit_plane(z_f: list[float], skip: int = 2) -> tuple[float, float, float]:
     return float(p[0]), float(np.sqrt(cov[0, 0])), float(p[2])
 
 
+def _run_label(name: str) -> str:
+    """'mb12' → '12', 'tri12' → 'triplets, 12', 'win4-12' → 'windows of 4, 12'."""
+    if name.startswith("win"):
+        width, blobs = name[3:].split("-")
+        return ("triplets" if width == "3" else f"windows of {width}") + f", {blobs}"
+    return name.replace("mb", "").replace("tri", "triplets, ")
+
+
 def summary(path: str) -> str:
     """Markdown rows: per drift run, the `sd` plane it starts from, the MB-SD plane fitted, the paper's."""
     from fibersim.reference import PAPER_ZC_N10_WALLS
@@ -425,15 +455,15 @@ def summary(path: str) -> str:
         if r.get("kind") != "drift" or r["name"].startswith("sd") or len(r[r["name"]]["z_f"]) < 5:
             continue
         z = r[r["name"]]["z_f"]
-        zc, err, q = fit_plane(z)
+        zc, _, q = fit_plane(z)
         paper = min((zp for zp, _ in PAPER_ZC_N10_WALLS.get(r["A"], [])), key=lambda zp: abs(zp - zc), default=None)
         diff = f"{100 * (zc - paper) / paper:+.1f} %" if paper else ""
         found.append(
             (
-                "tri" in r["name"],
+                r["name"][:3],
                 r["A"],
                 len(z),
-                f"| {r['A']:g} | {r['name'].replace('mb', '').replace('tri', 'triplets, ')} | {len(z)} | {r['z_start']:.3f} | {z[-1]:.3f} | {zc:.3f} "
+                f"| {r['A']:g} | {_run_label(r['name'])} | {len(z)} | {r['z_start']:.3f} | {z[-1]:.3f} | {zc:.3f} "
                 f"| {q:.3f} | {zc - r['z_start']:+.3f} | {paper or ''} | {diff} |",
             )
         )
@@ -451,7 +481,8 @@ def main() -> None:
     p.add_argument("--blobs", type=int, nargs="*", default=[12, 42])
     p.add_argument("--flips", type=int, default=4)
     p.add_argument("--every", type=int, default=1)
-    p.add_argument("--triplets", type=int, nargs="*", default=[], help="shells for sd + consecutive triplets only")
+    p.add_argument("--triplets", type=int, nargs="*", default=[], help="shells for sd + consecutive windows only")
+    p.add_argument("--width", type=int, default=3, help="beads per window for --triplets (3: triplets)")
     p.add_argument("--flips-before", type=int, default=30)
     p.add_argument("--t-max", type=float, default=0.0, help="t0 of MB-SD at most (default 3000 per flip)")
     p.add_argument("--rtol", type=float, default=1e-8, help="Radau's rtol = atol")

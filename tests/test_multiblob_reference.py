@@ -93,3 +93,17 @@ def test_reference_velocities_are_sd_for_a_lone_bead_in_the_flow():
     u_sd = mb.velocity(pos, np.zeros((1, 3)), mb.sd_resistance_rows(True, H), True, H, model.flow.coefficients)
     np.testing.assert_allclose(u, u_sd, atol=1e-14)
     assert u[0, 0] > 0 and abs(u[0, 2]) < 1e-3 * u[0, 0]
+
+
+def test_window_corrections_count_each_cluster_once_and_converge_with_the_width():
+    """`sd` + consecutive windows' many-body parts: one window spanning the fiber is the whole many-body part;
+    wider windows come closer to it (triplets leave 15 %, windows of four ~1.5 % on this fiber)."""
+    pos = bent_fiber()
+    full_vv, full_ve = mb.mbsd_resistance(pos, 12, False, H)
+    vv, ve = mb.window_resistance(pos, 12, False, H, width=pos.shape[0])
+    np.testing.assert_allclose(vv, full_vv, rtol=0, atol=1e-12 * np.abs(full_vv).max())
+    np.testing.assert_allclose(ve, full_ve, rtol=0, atol=1e-12)
+    sd_vv, _ = mb._vv_ve(mb.sdm.sd_resistance(np.ascontiguousarray(pos), False, H))
+    change = np.abs(full_vv - sd_vv).max()
+    left = [np.abs(mb.window_resistance(pos, 12, False, H, width=w)[0] - full_vv).max() / change for w in (3, 4)]
+    assert 0.05 < left[0] < 0.3 and left[1] < 0.3 * left[0], left
