@@ -48,18 +48,11 @@ from scipy.optimize import brentq
 import fibersim as fs
 from fibersim import stokesian as sdm
 from fibersim.flow import bead_ambient_strain, bead_free_stream
+from fibersim.lubrication import STRAIN_BASIS
 from fibersim.rpy import translational_mobility
 from fibersim.units import BEAD_RADIUS, MU0, VISCOSITY
 
 A = BEAD_RADIUS
-_S2, _S6 = np.sqrt(2.0), np.sqrt(6.0)
-#: the 5-basis of symmetric traceless tensors of `fibersim.stresslets`
-STRAIN_BASIS = np.zeros((5, 3, 3))
-STRAIN_BASIS[0][0, 0], STRAIN_BASIS[0][1, 1] = 1 / _S2, -1 / _S2
-STRAIN_BASIS[1][2, 2], STRAIN_BASIS[1][0, 0], STRAIN_BASIS[1][1, 1] = 2 / _S6, -1 / _S6, -1 / _S6
-STRAIN_BASIS[2][0, 1] = STRAIN_BASIS[2][1, 0] = 1 / _S2
-STRAIN_BASIS[3][0, 2] = STRAIN_BASIS[3][2, 0] = 1 / _S2
-STRAIN_BASIS[4][1, 2] = STRAIN_BASIS[4][2, 1] = 1 / _S2
 
 
 # ----------------------------------------------------------------------------- the shell of blobs
@@ -123,31 +116,31 @@ def shell(n_blobs: int) -> tuple[np.ndarray, float]:
     return rs * u, 0.5 * nn * rs
 
 
-def _rigid_maps(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For one bead's blob offsets q (B, 3): K (3B, 6) mapping (U, Ω) to blob velocities, and
-    P (3B, 5) the blob velocities E_m q of the five basis strains."""
-    nb_ = q.shape[0]
-    k = np.zeros((3 * nb_, 6))
-    for b in range(nb_):
+@cache
+def _rigid_maps(n_blobs: int) -> tuple[np.ndarray, np.ndarray]:
+    """For one bead's shell: K (3B, 6) mapping (U, Ω) to blob velocities, and P (3B, 5) the blob
+    velocities E_m q of the five basis strains."""
+    q, _ = shell(n_blobs)
+    k = np.zeros((3 * n_blobs, 6))
+    for b in range(n_blobs):
         k[3 * b : 3 * b + 3, :3] = np.eye(3)
         x, y, z = q[b]
         k[3 * b : 3 * b + 3, 3:] = -np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])  # Ω × q = −[q]× Ω
-    p = np.einsum("mij,bj->bim", STRAIN_BASIS, q).reshape(3 * nb_, 5)
+    p = np.einsum("mij,bj->bim", STRAIN_BASIS, q).reshape(3 * n_blobs, 5)
     return k, p
 
 
 def multiblob_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
     """(U, Ω) rows of the multiblob resistance: R_VV (6N, 6N) and R_VE (6N, 5N) (force on held beads by E∞)."""
     q, ab = shell(n_blobs)
-    n, nb_ = pos.shape[0], q.shape[0]
+    n = pos.shape[0]
     blobs = (pos[:, None, :] + q[None]).reshape(-1, 3)
     m = blob_mobility(blobs, ab, walls, h)
-    k1, p1 = _rigid_maps(q)
+    k1, p1 = _rigid_maps(n_blobs)
     kk = sla.block_diag(*([k1] * n))
     pp = sla.block_diag(*([p1] * n))
     sol = sla.cho_solve(sla.cho_factor(m, lower=True, check_finite=False), np.hstack([kk, pp]), check_finite=False)
     r = kk.T @ sol
-    del nb_
     return r[:, : 6 * n], r[:, 6 * n :]
 
 
@@ -175,81 +168,75 @@ def single_exact() -> tuple[np.ndarray, np.ndarray]:
     return np.diag([6 * pe * A] * 3 + [8 * pe * A**3] * 3), np.zeros((6, 5))
 
 
-def _lone_bead(z: float, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A lone bead at height z: multiblob (VV, VE) and FTS far-field (VV, VE) (with the walls' images)."""
+def _lone_bead(z: float, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """A lone bead at height z: its one-body part, multiblob minus FTS far field (with the walls' images),
+    (U, Ω) rows (6, 6) and (6, 5). Without walls the far field is the exact sphere's."""
+    if not walls:
+        return _lone_free(n_blobs)
     p1 = np.array([[0.0, 0.0, z]])
     mvv, mve = multiblob_resistance(p1, n_blobs, walls, h)
     fvv, fve = _vv_ve(far_field_resistance(p1, walls, h))
-    return mvv, mve, fvv, fve
+    return mvv - fvv, mve - fve
+
+
+@cache
+def _lone_free(n_blobs: int) -> tuple[np.ndarray, np.ndarray]:
+    """A free lone shell's resistance minus the exact sphere's, (6, 6) and (6, 5)."""
+    mvv, mve = multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
+    exvv, exve = single_exact()
+    return mvv - exvv, mve - exve
 
 
 def _pair_two_body(rv: np.ndarray, n_blobs: int) -> tuple[np.ndarray, np.ndarray]:
     """A free pair's two-body part, multiblob minus FTS far field: (R_2,mb − R_1,mb²) − (R_2,ff − R_1,exact²)."""
-    r1vv, r1ve = multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
-    exvv, _ = single_exact()
+    d1vv, d1ve = _lone_free(n_blobs)
     mbvv, mbve = multiblob_resistance(np.array([np.zeros(3), rv]), n_blobs, False, 1.0)
     r22 = np.empty((22, 22))
     sdm.pair_far_field_resistance(np.ascontiguousarray(rv), r22)
     ffvv, ffve = _vv_ve(r22)
-    dvv = (mbvv - sla.block_diag(r1vv, r1vv)) - (ffvv - sla.block_diag(exvv, exvv))
-    dve = (mbve - sla.block_diag(r1ve, r1ve)) - ffve
-    return dvv, dve
+    return mbvv - ffvv - sla.block_diag(d1vv, d1vv), mbve - ffve - sla.block_diag(d1ve, d1ve)
 
 
-def mbsd_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(U, Ω) rows of R_MB-SD (6N, 6N) and (6N, 5N): `sd` plus the multiblob's irreducible many-body part.
+def many_body_part(
+    pos: np.ndarray, n_blobs: int, walls: bool, h: float, two: dict | None = None, first: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The shells' irreducible many-body part minus the FTS far field's, (U, Ω) rows (6N, 6N), (6N, 5N):
 
-    R_MB-SD = R_SD + (R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_all pairs [two-body part, mb − ff]:
-    every one-body (a bead and the walls) and free two-body term of the shells is replaced by the FTS far
-    field's, which `sd` then makes exact where it matters, so what is left of the shells is the part of
-    three beads and more, and of a pair with a wall.
+    (R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_all pairs [two-body part, mb − ff]. Every one-body
+    (a bead and the walls) and free two-body term of the shells is taken out, so what is left is the part of
+    three beads and more, and of a pair with a wall. ``two`` caches the pairs' parts by bead index
+    (``first`` = the index of pos[0]), for windows of one fiber that share pairs.
     """
     pos = np.ascontiguousarray(pos, dtype=float)
     n = pos.shape[0]
-    sdvv, sdve = _vv_ve(sdm.sd_resistance(pos, walls, h))
-    ffvv, ffve = _vv_ve(far_field_resistance(pos, walls, h))
+    two = {} if two is None else two
     mbvv, mbve = multiblob_resistance(pos, n_blobs, walls, h)
-    vv = sdvv + (mbvv - ffvv)
-    ve = sdve + (mbve - ffve)
-    for i in range(n):
-        s = slice(6 * i, 6 * i + 6)
-        m1vv, m1ve, f1vv, f1ve = _lone_bead(pos[i, 2], n_blobs, walls, h)
-        vv[s, s] -= m1vv - f1vv
-        ve[s, 5 * i : 5 * i + 5] -= m1ve - f1ve
-    for i in range(n):
-        for j in range(i + 1, n):
-            dvv, dve = _pair_two_body(pos[j] - pos[i], n_blobs)
-            rows = np.r_[6 * i : 6 * i + 6, 6 * j : 6 * j + 6]
-            cols = np.r_[5 * i : 5 * i + 5, 5 * j : 5 * j + 5]
-            vv[np.ix_(rows, rows)] -= dvv
-            ve[np.ix_(rows, cols)] -= dve
-    return 0.5 * (vv + vv.T), ve
-
-
-def _window_many_body(sub: np.ndarray, n_blobs: int, h: float, two: dict, first: int) -> tuple[np.ndarray, np.ndarray]:
-    """A free window of beads' irreducible many-body part (MB-SD − `sd` of the window alone), (U, Ω) rows.
-
-    ``two`` caches the free pairs' two-body parts by global bead index (``first`` = the window's first bead).
-    """
-    n = sub.shape[0]
-    m1vv, m1ve = multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
-    exvv, exve = single_exact()
-    bvv, bve = multiblob_resistance(sub, n_blobs, False, h)
-    fvv, fve = _vv_ve(far_field_resistance(sub, False, h))
-    dvv, dve = bvv - fvv, bve - fve
+    ffvv, ffve = _vv_ve(far_field_resistance(pos, walls, h))
+    dvv, dve = mbvv - ffvv, mbve - ffve
     for k in range(n):
-        dvv[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] -= m1vv - exvv
-        dve[6 * k : 6 * k + 6, 5 * k : 5 * k + 5] -= m1ve - exve
+        d1vv, d1ve = _lone_bead(pos[k, 2], n_blobs, walls, h)
+        dvv[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] -= d1vv
+        dve[6 * k : 6 * k + 6, 5 * k : 5 * k + 5] -= d1ve
     for k in range(n):
         for m in range(k + 1, n):
             key = (first + k, first + m)
             if key not in two:
-                two[key] = _pair_two_body(sub[m] - sub[k], n_blobs)
+                two[key] = _pair_two_body(pos[m] - pos[k], n_blobs)
             pvv, pve = two[key]
             rows, cols = np.r_[6 * k : 6 * k + 6, 6 * m : 6 * m + 6], np.r_[5 * k : 5 * k + 5, 5 * m : 5 * m + 5]
             dvv[np.ix_(rows, rows)] -= pvv
             dve[np.ix_(rows, cols)] -= pve
     return dvv, dve
+
+
+def mbsd_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(U, Ω) rows of R_MB-SD (6N, 6N) and (6N, 5N): `sd` plus the shells' many-body part (`many_body_part`)."""
+    pos = np.ascontiguousarray(pos, dtype=float)
+    vv, ve = _vv_ve(sdm.sd_resistance(pos, walls, h))
+    dvv, dve = many_body_part(pos, n_blobs, walls, h)
+    vv += dvv
+    ve += dve
+    return 0.5 * (vv + vv.T), ve
 
 
 def window_resistance(
@@ -266,7 +253,7 @@ def window_resistance(
     if width > 3:
         terms += [(s, width - 1, -1.0) for s in range(1, n - width + 1)]
     for s, w, sign in terms:
-        dvv, dve = _window_many_body(np.ascontiguousarray(pos[s : s + w]), n_blobs, h, two, s)
+        dvv, dve = many_body_part(pos[s : s + w], n_blobs, False, h, two, s)
         rows, cols = np.r_[6 * s : 6 * (s + w)], np.r_[5 * s : 5 * (s + w)]
         vv[np.ix_(rows, rows)] += sign * dvv
         ve[np.ix_(rows, cols)] += sign * dve
@@ -283,6 +270,13 @@ def velocity(pos: np.ndarray, force: np.ndarray, resist, walls: bool, h: float, 
         rhs[6 * i : 6 * i + 3] += force[i]
     v = np.linalg.solve(vv, rhs).reshape(n, 6)[:, :3]
     return v + bead_free_stream(pos, flow, True).reshape(n, 3)
+
+
+def fiber_velocity(pos: np.ndarray, model: fs.FiberModel, resist) -> np.ndarray:
+    """Bead velocities (N, 3) of the fiber ``model`` at pos (N, 3) under its elastic forces, for ``resist``."""
+    pos = np.ascontiguousarray(pos, dtype=float)
+    force = fs.forces.elastic_force(pos, model.k, model.l0, model.A)
+    return velocity(pos, force, resist, model.walls, model.h, model.flow.coefficients)
 
 
 def sd_resistance_rows(walls: bool, h: float):
@@ -303,7 +297,6 @@ def periodic_state(a_bend: float, z0: float, flips: int) -> tuple[fs.Simulation,
     sim = fs.Simulation(fs.FiberModel(N=10, A=a_bend, z0=z0, hydrodynamics="sd"))
     while len(sim.flips) < flips:
         sim.advance(sim.time + 500.0, 500.0)
-    n0 = len(sim.flips)
     t_start = sim.flips[-1].time
     sim2 = fs.Simulation(sim.model, positions=sim.flips[-1].positions, time=t_start)
     ts, ps = [], []
@@ -311,7 +304,6 @@ def periodic_state(a_bend: float, z0: float, flips: int) -> tuple[fs.Simulation,
         t, p = sim2.advance(sim2.time + 50.0, 1.0)
         ts.append(t)
         ps.append(p)
-    del n0
     t, p = np.concatenate(ts), np.concatenate(ps)
     keep = t <= sim2.flips[-1].time
     return sim2, t[keep], p[keep]
@@ -320,7 +312,6 @@ def periodic_state(a_bend: float, z0: float, flips: int) -> tuple[fs.Simulation,
 def orbit(args) -> None:
     """U_cm,z of sd and of MB-SD along one sd flip near the plane; the integrated difference per flip."""
     model = fs.FiberModel(N=10, A=args.A, z0=args.z0, hydrodynamics="sd")
-    flow = model.flow.coefficients
     sim, t, p = periodic_state(args.A, args.z0, args.flips_before)
     z_f = [f.z_f for f in sim.flips]
     print(f"A={args.A} z0={args.z0}: one flip {t[0]:.1f}–{t[-1]:.1f} ({len(t)} samples), z_f {z_f}")
@@ -329,10 +320,7 @@ def orbit(args) -> None:
         (f"mb{nb_}", mbsd_resistance_rows(nb_, True, model.h)) for nb_ in args.blobs
     ]:
         t0 = time.perf_counter()
-        u = np.array([
-            velocity(pi, fs.forces.elastic_force(np.ascontiguousarray(pi), model.k, model.l0, model.A), resist,
-                     True, model.h, flow).mean(axis=0) for pi in p[:: args.every]
-        ])  # fmt: skip
+        u = np.array([fiber_velocity(pi, model, resist).mean(axis=0) for pi in p[:: args.every]])
         dt = time.perf_counter() - t0
         tt = t[:: args.every]
         zint = float(np.trapezoid(u[:, 2], tt))
@@ -361,9 +349,7 @@ def radau_flips(
     code = model.hydro_code
 
     def fun(_t, y):
-        pos = y.reshape(n, 3)
-        f = fs.forces.elastic_force(np.ascontiguousarray(pos), model.k, model.l0, model.A)
-        return velocity(pos, f, resist, model.walls, h, flow).ravel()
+        return fiber_velocity(y.reshape(n, 3), model, resist).ravel()
 
     def jac(_t, y):
         return ig.rhs_and_jacobian(np.ascontiguousarray(y), code, model.walls, h, flow, elastic)[1]

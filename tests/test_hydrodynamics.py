@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from fibersim.flow import QuadraticFlow, poiseuille
+from fibersim.lubrication import STRAIN_BASIS
 from fibersim.rpy import rpy_pair, translational_mobility
 from fibersim.stresslets import stresslet_coefficients, stresslet_pair
 from fibersim.units import BEAD_RADIUS as a
@@ -93,16 +94,9 @@ def test_strain_from_force_is_the_sheet_formula():
         - 8 * eps / 5 * (np.outer(F, e) + np.outer(e, F))
         + (1 - 8 * eps / 5) * (e @ F) * np.eye(3)
     ) / (8 * np.pi * eta * rr**2)
-    s2, s6 = np.sqrt(2), np.sqrt(6)
-    basis = np.zeros((5, 3, 3))
-    basis[0][0, 0], basis[0][1, 1] = 1 / s2, -1 / s2
-    basis[1][2, 2], basis[1][0, 0], basis[1][1, 1] = 2 / s6, -1 / s6, -1 / s6
-    basis[2][0, 1] = basis[2][1, 0] = 1 / s2
-    basis[3][0, 2] = basis[3][2, 0] = 1 / s2
-    basis[4][1, 2] = basis[4][2, 1] = 1 / s2
     us, es = np.zeros((3, 5)), np.zeros((5, 5))
     stresslet_pair(*r, us, es)
-    np.testing.assert_allclose(np.einsum("mij,ij->m", basis, E), us.T @ F, atol=1e-14)
+    np.testing.assert_allclose(np.einsum("mij,ij->m", STRAIN_BASIS, E), us.T @ F, atol=1e-14)
 
 
 @pytest.mark.parametrize("walls", [False, True])
