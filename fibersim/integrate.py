@@ -300,7 +300,17 @@ def stepper_sd(
     )
 
 
-STEPPER_AT_LEVEL = (stepper_none, stepper_rpy, stepper_fts, stepper_sd)
+@nb.njit(cache=True, error_model="numpy")
+def stepper_mbsd(
+    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+):
+    """`stepper` at the ``mbsd`` level."""
+    return stepper(
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 4, walls, h, flow, elastic, rtol, atol, dt_max
+    )
+
+
+STEPPER_AT_LEVEL = (stepper_none, stepper_rpy, stepper_fts, stepper_sd, stepper_mbsd)
 
 
 def advance(

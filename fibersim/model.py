@@ -41,7 +41,9 @@ class FiberModel(param.Parameterized):
     )
     walls = param.Boolean(True, doc="two no-slip walls at z = 0 and z = h (False: the no-wall reference)")
     hydrodynamics = param.Selector(
-        default="fts", objects=list(HYDRO_LEVELS), doc="hydrodynamic level: none, rpy, fts or sd (fts + lubrication)"
+        default="fts",
+        objects=list(HYDRO_LEVELS),
+        doc="hydrodynamic level: none, rpy, fts, sd (fts + lubrication), mbsd (sd + 12-blob many-body part)",
     )
     ambient = param.Selector(
         default="poiseuille",

@@ -283,6 +283,14 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
             rvv[a_, b_] = res[vi[a_], vi[b_]]
         for b_ in range(5 * n):
             rve[a_, b_] = res[vi[a_], ei[b_]]
+    return bead_mobility_from_rows(rvv, rve, pos, flow)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def bead_mobility_from_rows(rvv: np.ndarray, rve: np.ndarray, pos: np.ndarray, flow: np.ndarray) -> tuple:
+    """Bead mobility (3N, 3N) and ambient velocity (3N,) of force-given, torque-free, rigid beads from the
+    (U, Ω) rows of a resistance: R_VV (6N, 6N), R_VE (6N, 5N) (Jeffrey–Onishi convention)."""
+    n = pos.shape[0]
     mvv = np.ascontiguousarray(np.linalg.inv(rvv))  # numba returns F order; @ wants C
     dv = mvv @ (rve @ bead_ambient_strain(pos, flow))
     m = np.empty((3 * n, 3 * n))

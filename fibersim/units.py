@@ -15,7 +15,7 @@ VISCOSITY = 1.0 / math.pi
 MU0 = 1.0 / (6.0 * math.pi * VISCOSITY * BEAD_RADIUS)
 
 #: hydrodynamic levels, in order of increasing physics; codes used by the kernels
-HYDRO_LEVELS = ("none", "rpy", "fts", "sd")
+HYDRO_LEVELS = ("none", "rpy", "fts", "sd", "mbsd")
 HYDRO_CODE = {name: i for i, name in enumerate(HYDRO_LEVELS)}
 
 

@@ -43,47 +43,18 @@ from functools import cache
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import brentq
 
 import fibersim as fs
 from fibersim import stokesian as sdm
 from fibersim.flow import bead_ambient_strain, bead_free_stream
-from fibersim.lubrication import STRAIN_BASIS
+from fibersim.multiblob import rigid_maps, shell
 from fibersim.rpy import translational_mobility
-from fibersim.units import BEAD_RADIUS, MU0, VISCOSITY
+from fibersim.units import BEAD_RADIUS, VISCOSITY
 
 A = BEAD_RADIUS
 
 
 # ----------------------------------------------------------------------------- the shell of blobs
-
-
-def icosphere(n_blobs: int) -> np.ndarray:
-    """Unit vectors (n_blobs, 3) of an icosahedron subdivided to 12, 42, 162 or 642 vertices."""
-    p = (1 + 5**0.5) / 2
-    v = [(-1, p, 0), (1, p, 0), (-1, -p, 0), (1, -p, 0), (0, -1, p), (0, 1, p),
-         (0, -1, -p), (0, 1, -p), (p, 0, -1), (p, 0, 1), (-p, 0, -1), (-p, 0, 1)]  # fmt: skip
-    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
-         (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5),
-         (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]  # fmt: skip
-    verts = [np.array(x, float) / np.linalg.norm(x) for x in v]
-    while len(verts) < n_blobs:
-        mid: dict = {}
-        nf = []
-        for a, b, c in f:
-            ids = []
-            for i, j in ((a, b), (b, c), (c, a)):
-                key = (min(i, j), max(i, j))
-                if key not in mid:
-                    m = verts[i] + verts[j]
-                    verts.append(m / np.linalg.norm(m))
-                    mid[key] = len(verts) - 1
-                ids.append(mid[key])
-            nf += [(a, ids[0], ids[2]), (b, ids[1], ids[0]), (c, ids[2], ids[1]), tuple(ids)]
-        f = nf
-    if len(verts) != n_blobs:
-        raise ValueError(f"n_blobs must be one of 12, 42, 162, 642 (got {n_blobs})")
-    return np.array(verts)
 
 
 def blob_mobility(blobs: np.ndarray, a_blob: float, walls: bool, h: float) -> np.ndarray:
@@ -97,37 +68,9 @@ def blob_mobility(blobs: np.ndarray, a_blob: float, walls: bool, h: float) -> np
 
 
 @cache
-def shell(n_blobs: int) -> tuple[np.ndarray, float]:
-    """Blob offsets (n_blobs, 3) and blob radius of a shell whose lone-bead mobility is exactly μ0 (free space).
-
-    The blob radius is half the nearest-neighbour spacing on the shell; the shell radius is solved for.
-    """
-    u = icosphere(n_blobs)
-    d = np.linalg.norm(u[:, None] - u[None], axis=-1)
-    nn = d[d > 1e-12].min()
-
-    def mobility_error(rs: float) -> float:
-        q, ab = rs * u, 0.5 * nn * rs
-        k = np.tile(np.eye(3), (n_blobs, 1))
-        r = k.T @ np.linalg.solve(blob_mobility(q, ab, False, 1.0), k)
-        return 1.0 / r[0, 0] - MU0
-
-    rs = brentq(mobility_error, 0.2 * A, 1.5 * A, xtol=1e-14)
-    return rs * u, 0.5 * nn * rs
-
-
-@cache
 def _rigid_maps(n_blobs: int) -> tuple[np.ndarray, np.ndarray]:
-    """For one bead's shell: K (3B, 6) mapping (U, Ω) to blob velocities, and P (3B, 5) the blob
-    velocities E_m q of the five basis strains."""
-    q, _ = shell(n_blobs)
-    k = np.zeros((3 * n_blobs, 6))
-    for b in range(n_blobs):
-        k[3 * b : 3 * b + 3, :3] = np.eye(3)
-        x, y, z = q[b]
-        k[3 * b : 3 * b + 3, 3:] = -np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])  # Ω × q = −[q]× Ω
-    p = np.einsum("mij,bj->bim", STRAIN_BASIS, q).reshape(3 * n_blobs, 5)
-    return k, p
+    """For one bead's shell: K (3B, 6) and P (3B, 5) (`fibersim.multiblob.rigid_maps`)."""
+    return rigid_maps(shell(n_blobs)[0])
 
 
 def multiblob_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:

@@ -30,7 +30,7 @@ PROBE = textwrap.dedent(
     pos = np.array([[0.0, 0.0, 10.0], [1.01, 0.0, 10.0]])
     u = free_draining(pos, np.zeros((2, 3)), np.array([0.0, 0.08, -0.0016]))
     compiled = {name: len(getattr(v, name).signatures) for name in
-                ("free_draining_velocity", "rpy_velocity", "fts_velocity", "sd_velocity")}
+                ("free_draining_velocity", "rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity")}
     print(json.dumps({"compiled": compiled, "u": u[0, 0]}))
     """
 )
@@ -39,7 +39,8 @@ PROBE = textwrap.dedent(
 def test_a_constant_level_compiles_that_level_only():
     out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True).stdout
     res = json.loads(out.splitlines()[-1])
-    assert res["compiled"] == {"free_draining_velocity": 1, "rpy_velocity": 0, "fts_velocity": 0, "sd_velocity": 0}
+    others = ("rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity")
+    assert res["compiled"] == {"free_draining_velocity": 1} | dict.fromkeys(others, 0)
     assert res["u"] == pytest.approx(0.08 * 10.0 - 0.0016 * 100.0)  # v0 at z = 10, no force
 
 
@@ -49,7 +50,7 @@ def test_a_bad_level_code_is_an_error_naming_the_levels(compiled_constant):
     def bad(pos):
         return fs.velocity.bead_velocity(pos, np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
 
-    with pytest.raises(ValueError, match=r"not one of 0 none, 1 rpy, 2 fts, 3 sd"):
+    with pytest.raises(ValueError, match=r"not one of 0 none, 1 rpy, 2 fts, 3 sd, 4 mbsd"):
         if compiled_constant:
             bad(np.zeros((1, 3)))
         else:

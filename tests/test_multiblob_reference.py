@@ -107,3 +107,89 @@ def test_window_corrections_count_each_cluster_once_and_converge_with_the_width(
     change = np.abs(full_vv - sd_vv).max()
     left = [np.abs(mb.window_resistance(pos, 12, False, H, width=w)[0] - full_vv).max() / change for w in (3, 4)]
     assert 0.05 < left[0] < 0.3 and left[1] < 0.3 * left[0], left
+
+
+# ----------------------------------------------------------------------------- the `mbsd` level (compiled)
+
+
+@pytest.mark.parametrize("walls", [True, False])
+def test_the_mbsd_level_is_the_reference_mb_sd(walls):
+    """`fibersim.multiblob` (numba) against the script's Python + BLAS MB-SD at 12 blobs, walls or none."""
+    from fibersim import multiblob as mbl
+
+    pos = np.ascontiguousarray(bent_fiber())
+    dvv, dve = mb.many_body_part(pos, 12, walls, H)
+    d = mbl.many_body_part(pos, walls, H)
+    np.testing.assert_allclose(d[:, :60], dvv, rtol=0, atol=1e-12 * np.abs(dvv).max())
+    np.testing.assert_allclose(d[:, 60:], dve, rtol=0, atol=1e-12 * np.abs(dve).max())
+    vv, ve = mb.mbsd_resistance(pos, 12, walls, H)
+    rvv, rve = mbl.mbsd_rows(pos, walls, H)
+    np.testing.assert_allclose(rvv, vv, rtol=0, atol=1e-13 * np.abs(vv).max())
+    np.testing.assert_allclose(rve, ve, rtol=0, atol=1e-13 * np.abs(ve).max())
+
+
+@pytest.mark.parametrize(
+    "pos, walls",
+    [
+        (np.array([[0.0, 0.0, 1.2]]), True),  # one bead near a wall
+        (np.array([[0.0, 0.0, 5.0], [1.01, 0.0, 5.0]]), False),  # a lubricated free pair
+        (np.array([[0.0, 0.0, 5.0], [1.2, 0.3, 6.5]]), False),
+    ],
+)
+def test_the_mbsd_mobility_is_sd_below_three_bodies(pos, walls):
+    from fibersim import multiblob as mbl
+    from fibersim.stokesian import sd_mobility_and_ambient
+
+    flow = np.array([0.0, 0.08, -0.0016])
+    m, u = mbl.mbsd_mobility_and_ambient(pos, walls, H, flow)
+    m_sd, u_sd = sd_mobility_and_ambient(pos, walls, H, flow)
+    np.testing.assert_allclose(m, m_sd, rtol=0, atol=1e-12 * np.abs(m_sd).max())
+    np.testing.assert_allclose(u, u_sd, rtol=0, atol=1e-12 * np.abs(u_sd).max())
+
+
+def test_the_mbsd_many_body_part_vanishes_far_apart_and_is_a_percent_on_a_fiber():
+    """Three free beads on a right triangle of legs s: the many-body part falls off like s⁻³ (measured: ×1/8
+    per doubling from s = 5 to 20); on a bent fiber near the wall it is ~1 % of the resistance, and the
+    mobility stays SPD and within a few per cent of `sd`'s."""
+    from fibersim import multiblob as mbl
+    from fibersim.stokesian import sd_mobility_and_ambient
+
+    drag = 6 * PE * 0.5
+    size = []
+    for s in (5.0, 20.0):
+        tri = np.array([[0.0, 0.0, 0.0], [s, 0.0, 0.0], [0.0, s, 0.0]])
+        size.append(np.abs(mbl.many_body_part(tri, False, H)).max())
+    assert size[1] < 1e-5 * drag and size[1] < 4.0**-2.5 * size[0], size
+    pos = np.ascontiguousarray(bent_fiber())
+    rvv, _ = mbl.mbsd_rows(pos, True, H)
+    change = np.abs(mbl.many_body_part(pos, True, H)[:, :60]).max() / np.abs(rvv).max()
+    assert 0.002 < change < 0.05, change  # measured 0.9 % of the largest (lubricated) entry
+    flow = np.array([0.0, 0.08, -0.0016])
+    m, _ = mbl.mbsd_mobility_and_ambient(pos, True, H, flow)
+    m_sd, _ = sd_mobility_and_ambient(pos, True, H, flow)
+    np.testing.assert_allclose(m, m.T, atol=1e-15)
+    assert np.linalg.eigvalsh(m).min() > 0
+    assert 1e-3 < np.abs(m - m_sd).max() / np.abs(m_sd).max() < 0.05
+
+
+def test_mbsd_velocity_is_the_mobility_times_force_plus_ambient():
+    """The stage evaluations' kernel (`mbsd_velocity`) and the Jacobian's (`mbsd_mobility_and_ambient`) agree."""
+    import fibersim as fs
+    from fibersim import multiblob as mbl
+
+    model = fs.FiberModel(N=10, A=0.5, z0=8.0)
+    pos = np.ascontiguousarray(bent_fiber())
+    force = fs.forces.elastic_force(pos, model.k, model.l0, 0.5) + np.linspace(-0.1, 0.1, 30).reshape(10, 3)
+    flow = model.flow.coefficients
+    m, u_amb = mbl.mbsd_mobility_and_ambient(pos, True, H, flow)
+    u = mbl.mbsd_velocity(pos, force, True, H, flow)
+    np.testing.assert_allclose(u.ravel(), u_amb + m @ force.ravel(), rtol=0, atol=1e-12 * np.abs(u).max())
+
+
+def test_a_fiber_started_near_the_wall_flips_at_mbsd_without_touching_it():
+    import fibersim as fs
+
+    traj = fs.run(fs.FiberModel(N=10, A=2.0, z0=3.0, hydrodynamics="mbsd"), 700.0, dt_out=1.0)
+    assert traj.attrs["event"] == "t_end"
+    assert len(traj.t_f) >= 1
+    assert traj.positions.values[..., 2].min() > 0.5

@@ -1,0 +1,291 @@
+"""Level ``mbsd``: the ``sd`` level plus the many-body hydrodynamics of rigid 12-blob beads
+(model.md §3, the ``mbsd`` row; issue 8).
+
+Each bead of radius a is also a rigid shell of 12 blobs (an icosahedron; `icosphere`) whose pairwise RPY /
+Rotne–Prager–Blake blob mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the beads' higher
+multipoles and their many-body reflections, walls included (Usabiaga et al., CAMCoS 11, 217, 2016). The
+shell's radius is solved so a lone shell has exactly μ0 = 1/(6πηa) (`shell`). The level adds the shells'
+*irreducible many-body part* to ``sd``'s resistance, on the (U, Ω) rows:
+
+    R_MBSD = R_SD + (R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)]
+                  − Σ_pairs [(R_2,mb − R_1,mb ⊕ R_1,mb) − (R_2,ff − R_1,exact ⊕ R_1,exact)]
+
+with R_mb the shells' resistance Kᵀ M_blob⁻¹ [K P] (K: rigid motion, P: the basis strains' blob velocities),
+R_ff = J G⁻¹ J the FTS far field of `fibersim.stokesian`, R_1 a lone bead with the walls, R_2 a free pair.
+Since R_SD = R_ff + L (L: `stokesian.sd_lubrication`), the whole-fiber far field cancels and
+``R_MBSD = L + R_mb − Σ_i (…) − Σ_pairs (…)``. Every one-body (bead and walls) and free two-body term stays
+``sd``'s (exact near contact, FTS far field beyond); what changes is the part of three beads and more, and
+of a pair with a wall. For one bead, or beads whose many-body part vanishes, this is ``sd`` exactly.
+
+Resolution: 12 blobs over-resolve the change. Measured with `scripts/multiblob_reference.py` (42 and 162
+blobs, docs/validation.md §3c): the static change converges 12 → 42 → 162 as 1.39 : 1.04 : 1, and the N = 10
+accumulation planes move by 0.86 (A = 0.5) and 0.92 (A = 2) of the 12-blob shift at 42 blobs. The level
+uses 12 blobs as they are (no rescaling). Cost: one dense solve of the 36N blob mobility per evaluation
+(~10–20× ``sd``, docs/performance.md); the beads are force-given, torque-free and rigid as in ``sd``.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numba as nb
+import numpy as np
+from scipy.optimize import brentq
+
+from .flow import bead_ambient_strain, bead_free_stream
+from .lubrication import STRAIN_BASIS
+from .rpy import translational_mobility
+from .stokesian import _flip_strain, bead_mobility_from_rows, grand_mobility, pair_far_field_resistance, sd_lubrication
+from .units import BEAD_RADIUS, MU0, VISCOSITY
+
+_A = BEAD_RADIUS
+_PE = np.pi * VISCOSITY
+
+# ----------------------------------------------------------------------------- the shell (numpy, at import)
+
+
+def icosphere(n_blobs: int) -> np.ndarray:
+    """Unit vectors (n_blobs, 3) of an icosahedron subdivided to 12, 42, 162 or 642 vertices."""
+    p = (1 + 5**0.5) / 2
+    v = [(-1, p, 0), (1, p, 0), (-1, -p, 0), (1, -p, 0), (0, -1, p), (0, 1, p),
+         (0, -1, -p), (0, 1, -p), (p, 0, -1), (p, 0, 1), (-p, 0, -1), (-p, 0, 1)]  # fmt: skip
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
+         (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5),
+         (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]  # fmt: skip
+    verts = [np.array(x, float) / np.linalg.norm(x) for x in v]
+    while len(verts) < n_blobs:
+        mid: dict = {}
+        nf = []
+        for a, b, c in f:
+            ids = []
+            for i, j in ((a, b), (b, c), (c, a)):
+                key = (min(i, j), max(i, j))
+                if key not in mid:
+                    m = verts[i] + verts[j]
+                    verts.append(m / np.linalg.norm(m))
+                    mid[key] = len(verts) - 1
+                ids.append(mid[key])
+            nf += [(a, ids[0], ids[2]), (b, ids[1], ids[0]), (c, ids[2], ids[1]), tuple(ids)]
+        f = nf
+    if len(verts) != n_blobs:
+        raise ValueError(f"n_blobs must be one of 12, 42, 162, 642 (got {n_blobs})")
+    return np.array(verts)
+
+
+def _free_rpy_nonoverlapping(points: np.ndarray, a_blob: float) -> np.ndarray:
+    """Free-space RPY mobility (3B, 3B) of blobs of radius a_blob, none overlapping (numpy; for `shell`)."""
+    b = points.shape[0]
+    d = points[:, None, :] - points[None, :, :]
+    r = np.linalg.norm(d, axis=-1) + np.eye(b)
+    e = d / r[..., None]
+    c1 = (1.0 + 2.0 * a_blob**2 / (3.0 * r**2)) / (8.0 * _PE * r)
+    c2 = (1.0 - 2.0 * a_blob**2 / r**2) / (8.0 * _PE * r)
+    m = c1[..., None, None] * np.eye(3) + c2[..., None, None] * e[..., :, None] * e[..., None, :]
+    m[np.arange(b), np.arange(b)] = np.eye(3) / (6.0 * _PE * a_blob)
+    return m.transpose(0, 2, 1, 3).reshape(3 * b, 3 * b)
+
+
+@cache
+def shell(n_blobs: int) -> tuple[np.ndarray, float]:
+    """Blob offsets (n_blobs, 3) and blob radius of a shell whose lone-bead mobility is exactly μ0 (free space).
+
+    The blob radius is half the nearest-neighbour spacing on the shell (blobs touch, none overlap); the shell
+    radius is solved for.
+    """
+    u = icosphere(n_blobs)
+    d = np.linalg.norm(u[:, None] - u[None], axis=-1)
+    nn = d[d > 1e-12].min()
+    k = np.tile(np.eye(3), (n_blobs, 1))
+
+    def mobility_error(rs: float) -> float:
+        r = k.T @ np.linalg.solve(_free_rpy_nonoverlapping(rs * u, 0.5 * nn * rs), k)
+        return 1.0 / r[0, 0] - MU0
+
+    rs = brentq(mobility_error, 0.2 * _A, 1.5 * _A, xtol=1e-14)
+    return rs * u, 0.5 * nn * rs
+
+
+def rigid_maps(offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For one shell: K (3B, 6) mapping (U, Ω) to blob velocities, P (3B, 5) the blob velocities E_m q of the
+    five basis strains (`fibersim.lubrication.STRAIN_BASIS`)."""
+    b = offsets.shape[0]
+    k = np.zeros((3 * b, 6))
+    for i in range(b):
+        x, y, z = offsets[i]
+        k[3 * i : 3 * i + 3, :3] = np.eye(3)
+        k[3 * i : 3 * i + 3, 3:] = -np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])  # Ω × q = −[q]× Ω
+    p = np.einsum("mij,bj->bim", STRAIN_BASIS, offsets).reshape(3 * b, 5)
+    return k, p
+
+
+#: the level's shell: 12 blobs
+SHELL_BLOBS = 12
+SHELL_OFFSETS, BLOB_RADIUS = shell(SHELL_BLOBS)
+_SCALE = _A / BLOB_RADIUS  # M(r; a_b) = s M(r s; a), s = a / a_b: the mobility is of degree −1 in lengths
+_K1, _P1 = rigid_maps(SHELL_OFFSETS)
+_KP1 = np.ascontiguousarray(np.hstack([_K1, _P1]))  # (3B, 11)
+
+# ----------------------------------------------------------------------------- compiled kernels
+
+
+@nb.njit(cache=True, error_model="numpy")
+def blob_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """Blob mobility (36N, 36N) of the beads' 12-blob shells at bead centres pos (N, 3), with the walls' images."""
+    n = pos.shape[0]
+    nb_ = SHELL_OFFSETS.shape[0]
+    blobs = np.empty((n * nb_, 3))
+    for i in range(n):
+        for b in range(nb_):
+            for k in range(3):
+                blobs[nb_ * i + b, k] = (pos[i, k] + SHELL_OFFSETS[b, k]) * _SCALE
+    return _SCALE * translational_mobility(blobs, walls, h * _SCALE)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def shells_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """The shells' resistance on the (U, Ω) rows, (6N, 11N): columns (U, Ω) bead-major, then E bead-major.
+
+    ``Kᵀ M_blob⁻¹ [K P]``: the (U, Ω)–(U, Ω) block R_VV in columns 0 … 6N − 1, the (U, Ω)–E∞ block R_VE after.
+    """
+    n = pos.shape[0]
+    nb3 = 3 * SHELL_OFFSETS.shape[0]
+    m = blob_mobility(pos, walls, h)
+    rhs = np.zeros((nb3 * n, 11 * n))
+    for i in range(n):
+        for r in range(nb3):
+            for c in range(6):
+                rhs[nb3 * i + r, 6 * i + c] = _KP1[r, c]
+            for c in range(5):
+                rhs[nb3 * i + r, 6 * n + 5 * i + c] = _KP1[r, 6 + c]
+    x = np.linalg.solve(m, rhs)
+    out = np.zeros((6 * n, 11 * n))
+    for i in range(n):
+        for a in range(6):
+            for r in range(nb3):
+                kra = _KP1[r, a]
+                if kra != 0.0:
+                    row = nb3 * i + r
+                    for c in range(11 * n):
+                        out[6 * i + a, c] += kra * x[row, c]
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _far_field_rows(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """The FTS far-field resistance J G⁻¹ J on the (U, Ω) rows, (6N, 11N), in `shells_resistance`'s columns."""
+    n = pos.shape[0]
+    r = np.linalg.inv(grand_mobility(pos, walls, h))
+    _flip_strain(r)
+    return _uo_rows(r, n)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _uo_rows(res11: np.ndarray, n: int) -> np.ndarray:
+    """(U, Ω) rows (6N, 11N) of a bead-major 11N matrix, columns reordered as in `shells_resistance`."""
+    out = np.empty((6 * n, 11 * n))
+    for i in range(n):
+        for a in range(6):
+            for j in range(n):
+                for c in range(6):
+                    out[6 * i + a, 6 * j + c] = res11[11 * i + a, 11 * j + c]
+                for c in range(5):
+                    out[6 * i + a, 6 * n + 5 * j + c] = res11[11 * i + a, 11 * j + 6 + c]
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _add_block(dst: np.ndarray, src: np.ndarray, beads: np.ndarray, n_dst: int, sign: float) -> None:
+    """dst (6N, 11N) += sign · src (6m, 11m) of the beads ``beads`` (m,), both in `shells_resistance`'s columns."""
+    m = beads.shape[0]
+    for p in range(m):
+        for a in range(6):
+            ro = 6 * beads[p] + a
+            for q in range(m):
+                for c in range(6):
+                    dst[ro, 6 * beads[q] + c] += sign * src[6 * p + a, 6 * q + c]
+                for c in range(5):
+                    dst[ro, 6 * n_dst + 5 * beads[q] + c] += sign * src[6 * p + a, 6 * m + 5 * q + c]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """R_mb − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_pairs [two-body part, mb − ff], (U, Ω) rows (6N, 11N)."""
+    n = pos.shape[0]
+    d = shells_resistance(pos, walls, h)
+    one = np.zeros((1, 3))
+    lone_free = shells_resistance(one, False, 1.0)  # a free lone shell minus the exact sphere
+    for c in range(3):
+        lone_free[c, c] -= 6.0 * _PE * _A
+        lone_free[3 + c, 3 + c] -= 8.0 * _PE * _A**3
+    idx = np.empty(1, dtype=np.int64)
+    for i in range(n):
+        idx[0] = i
+        if walls:
+            one[0, 2] = pos[i, 2]
+            lone = shells_resistance(one, True, h) - _far_field_rows(one, True, h)
+            _add_block(d, lone, idx, n, -1.0)
+        else:
+            _add_block(d, lone_free, idx, n, -1.0)
+    two = np.zeros((2, 3))
+    pair = np.empty(2, dtype=np.int64)
+    r22 = np.empty((22, 22))
+    for i in range(n):
+        for j in range(i + 1, n):
+            for k in range(3):
+                two[1, k] = pos[j, k] - pos[i, k]
+            pair_far_field_resistance(two[1], r22)
+            part = shells_resistance(two, False, 1.0) - _uo_rows(r22, 2)
+            for p in range(2):
+                idx[0] = p
+                _add_block(part, lone_free, idx, 2, -1.0)
+            pair[0], pair[1] = i, j
+            _add_block(d, part, pair, n, -1.0)
+    return d
+
+
+@nb.njit(cache=True, error_model="numpy")
+def many_body_part(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+    """ΔR (6N, 11N): the shells' irreducible many-body part minus the FTS far field's, (U, Ω) rows.
+
+    ``(R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_pairs [two-body part, mb − ff]`` (module docstring).
+    """
+    return _shells_beyond_pairs(pos, walls, h) - _far_field_rows(pos, walls, h)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mbsd_rows(pos: np.ndarray, walls: bool, h: float) -> tuple:
+    """R_MBSD on the (U, Ω) rows: R_VV (6N, 6N) and R_VE (6N, 5N), Jeffrey–Onishi convention (as `sd`)."""
+    n = pos.shape[0]
+    lmat = sd_lubrication(pos, walls, h)
+    r = _shells_beyond_pairs(pos, walls, h) + _uo_rows(lmat, n)  # R_SD − R_ff = L
+    rvv = np.empty((6 * n, 6 * n))
+    for a in range(6 * n):
+        for b in range(a, 6 * n):
+            s = 0.5 * (r[a, b] + r[b, a])
+            rvv[a, b] = s
+            rvv[b, a] = s
+    return rvv, np.ascontiguousarray(r[:, 6 * n :])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mbsd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``mbsd`` level."""
+    rvv, rve = mbsd_rows(pos, walls, h)
+    return bead_mobility_from_rows(rvv, rve, pos, flow)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mbsd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """Bead velocities (N, 3) at the ``mbsd`` level under forces (N, 3): V = R_VV⁻¹ ([F; 0] + R_VE E∞)."""
+    n = pos.shape[0]
+    rvv, rve = mbsd_rows(pos, walls, h)
+    b = rve @ bead_ambient_strain(pos, flow)
+    for i in range(n):
+        for k in range(3):
+            b[6 * i + k] += force[i, k]
+    v = np.linalg.solve(rvv, b)
+    u = bead_free_stream(pos, flow, True).reshape((n, 3))
+    for i in range(n):
+        for k in range(3):
+            u[i, k] = v[6 * i + k] + u[i, k]
+    return u
