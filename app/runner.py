@@ -39,7 +39,7 @@ def warm_up() -> float:
 _precompile: dict = {"proc": None}
 
 
-def precompile_in_background(levels: tuple[str, ...] = ("rpy", "none", "sd")) -> subprocess.Popen | None:
+def precompile_in_background(levels: tuple[str, ...] = ("rpy", "none", "sd", "mbsd")) -> subprocess.Popen | None:
     """Compile the other levels' kernels into numba's disk cache in a separate, niced process; once per process.
 
     Each level compiles on its first use (about 20 s, and 60 s for ``sd``, on a fresh machine), and a compile
@@ -109,8 +109,10 @@ class Run:
         t_start = time.perf_counter()
         t_sim0 = self.sim.time
         # one call per frame: each call re-evaluates the Jacobian and ends on a clipped step, so
-        # cutting a frame into smaller calls costs more than it gives (numba holds the GIL meanwhile)
-        goal = t_sim0 + min(span, 0.9 * self.rate * budget)
+        # cutting a frame into smaller calls costs more than it gives (numba holds the GIL meanwhile).
+        # At least one natural step: where one step costs more than the budget (mbsd), a goal from the
+        # rate alone clips every step shorter, the measured rate falls, and the run crawls to a halt
+        goal = t_sim0 + min(span, max(0.9 * self.rate * budget, self.sim.step_size))
         with self.step_lock:
             try:
                 times, pos = self.sim.advance(goal, dt_sample)

@@ -116,6 +116,11 @@ class Simulation:
         return pos
 
     @property
+    def step_size(self) -> float:
+        """The integrator's next step (t0): what one step of the adaptive stepper will try."""
+        return self._dt
+
+    @property
     def stopped(self) -> bool:
         """True once a wall contact has ended the run."""
         return self.event is not None

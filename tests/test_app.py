@@ -152,13 +152,14 @@ def test_wall_contact_is_a_clear_message(explorer):
     assert not explorer._alert.visible and explorer.time == 0.0
 
 
-def test_the_same_start_at_sd_flips_clear_of_the_wall(explorer):
-    """The near-field level in the app: the start that touches the wall at fts (above) flips without contact."""
+@pytest.mark.parametrize("level", ["sd", "mbsd"])
+def test_the_same_start_at_sd_flips_clear_of_the_wall(explorer, level):
+    """The near-field levels in the app: the start that touches the wall at fts (above) flips without contact."""
     rendered(explorer)
-    explorer.param.update(N=10, A=1.0, z0=3.0, hydrodynamics="sd", tilt=0.0, speed=20000.0)
+    explorer.param.update(N=10, A=1.0, z0=3.0, hydrodynamics=level, tilt=0.0, speed=20000.0)
     explorer.playing = True
     run = explorer._runs[0]
-    for _ in range(400):
+    for _ in range(400 if level == "sd" else 4000):  # each frame has a compute budget: mbsd is ~12× slower
         explorer.advance_frame()
         if run.done or len(run.sim.flips) >= 1:
             break

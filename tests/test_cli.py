@@ -30,9 +30,10 @@ def test_run_json_schema(capsys):
     assert all(set(f) == {"t_f", "z_f", "tau"} for f in data["flips"])
 
 
-def test_run_at_sd_from_near_the_wall_flips_without_contact(capsys):
-    """The near-field level from the command line: N = 10 from z0 = 3 (a wall contact at fts) flips clear."""
-    code = main(["run", "--N", "10", "--A", "1", "--z0", "3", "--hydro", "sd", "--t-end", "900", "--quiet", "--json"])
+@pytest.mark.parametrize("level", ["sd", "mbsd"])
+def test_run_at_sd_from_near_the_wall_flips_without_contact(capsys, level):
+    """The near-field levels from the command line: N = 10 from z0 = 3 (a wall contact at fts) flips clear."""
+    code = main(["run", "--N", "10", "--A", "1", "--z0", "3", "--hydro", level, "--t-end", "900", "--quiet", "--json"])
     data = json.loads(capsys.readouterr().out)
     assert code == 0 and data["event"] == "t_end" and len(data["flips"]) >= 1
 
