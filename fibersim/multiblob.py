@@ -1,5 +1,5 @@
 """Level ``mbsd``: the ``sd`` level plus the many-body hydrodynamics of rigid 12-blob beads
-(model.md §3, the ``mbsd`` row; issue 8).
+(docs/model.md §3, the ``mbsd`` row, added by fibersim; issue 8; docs/validation.md §3c).
 
 Each bead of radius a is also a rigid shell of 12 blobs (an icosahedron; `icosphere`) whose pairwise RPY /
 Rotne–Prager–Blake blob mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the beads' higher
@@ -30,7 +30,6 @@ from functools import cache
 
 import numba as nb
 import numpy as np
-from scipy.optimize import brentq
 
 from .flow import bead_ambient_strain, bead_free_stream
 from .lubrication import STRAIN_BASIS
@@ -101,7 +100,13 @@ def shell(n_blobs: int) -> tuple[np.ndarray, float]:
         r = k.T @ np.linalg.solve(_free_rpy_nonoverlapping(rs * u, 0.5 * nn * rs), k)
         return 1.0 / r[0, 0] - MU0
 
-    rs = brentq(mobility_error, 0.2 * _A, 1.5 * _A, xtol=1e-14)
+    lo, hi = 0.2 * _A, 1.5 * _A  # bisection (no scipy at import): a larger shell is less mobile
+    if not mobility_error(lo) > 0.0 > mobility_error(hi):
+        raise ValueError(f"no shell radius in [{lo}, {hi}] gives a lone shell the mobility μ0")
+    while hi - lo > 1e-15:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mobility_error(mid) > 0.0 else (lo, mid)
+    rs = 0.5 * (lo + hi)
     return rs * u, 0.5 * nn * rs
 
 
@@ -157,17 +162,25 @@ def shells_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
                 rhs[nb3 * i + r, 6 * i + c] = _KP1[r, c]
             for c in range(5):
                 rhs[nb3 * i + r, 6 * n + 5 * i + c] = _KP1[r, 6 + c]
-    x = np.linalg.solve(m, rhs)
-    out = np.zeros((6 * n, 11 * n))
-    for i in range(n):
-        for a in range(6):
-            for r in range(nb3):
-                kra = _KP1[r, a]
-                if kra != 0.0:
-                    row = nb3 * i + r
-                    for c in range(11 * n):
-                        out[6 * i + a, c] += kra * x[row, c]
-    return out
+    return _gram_rows(m, rhs, 6 * n, nb3)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _gram_rows(m: np.ndarray, rhs: np.ndarray, rows: int, block: int) -> np.ndarray:
+    """The first ``rows`` rows of rhsᵀ m⁻¹ rhs, (rows, q), for SPD m (p, p) and rhs (p, q).
+
+    Cholesky m = L Lᵀ, then Y = L⁻¹ rhs by block forward substitution (``block`` rows at a time, the
+    off-diagonal updates as matrix products), and the rows of YᵀY: half the work of an LU solve.
+    """
+    p = m.shape[0]
+    low = np.ascontiguousarray(np.linalg.cholesky(m))
+    y = rhs.copy()
+    for b0 in range(0, p, block):
+        b1 = min(b0 + block, p)
+        if b0 > 0:
+            y[b0:b1] -= np.ascontiguousarray(low[b0:b1, :b0]) @ y[:b0]
+        y[b0:b1] = np.linalg.solve(np.ascontiguousarray(low[b0:b1, b0:b1]), y[b0:b1])
+    return np.ascontiguousarray(y[:, :rows].T) @ y
 
 
 @nb.njit(cache=True, error_model="numpy")
