@@ -34,7 +34,14 @@ import numpy as np
 from .flow import bead_ambient_strain, bead_free_stream
 from .lubrication import STRAIN_BASIS
 from .rpy import translational_mobility
-from .stokesian import _flip_strain, bead_mobility_from_rows, grand_mobility, pair_far_field_resistance, sd_lubrication
+from .stokesian import (
+    _flip_strain,
+    bead_mobility_from_rows,
+    grand_mobility,
+    pair_far_field_resistance,
+    sd_lubrication,
+    uo_rows,
+)
 from .units import BEAD_RADIUS, MU0, VISCOSITY
 
 _A = BEAD_RADIUS
@@ -129,6 +136,10 @@ SHELL_OFFSETS, BLOB_RADIUS = shell(SHELL_BLOBS)
 _SCALE = _A / BLOB_RADIUS  # M(r; a_b) = s M(r s; a), s = a / a_b: the mobility is of degree −1 in lengths
 _K1, _P1 = rigid_maps(SHELL_OFFSETS)
 _KP1 = np.ascontiguousarray(np.hstack([_K1, _P1]))  # (3B, 11)
+#: a free lone shell's (U, Ω) rows minus the exact sphere's, (6, 11): the same for every bead, every call
+_LONE_FREE = (_KP1.T @ np.linalg.solve(_free_rpy_nonoverlapping(SHELL_OFFSETS, BLOB_RADIUS), _KP1))[:6].copy()
+_LONE_FREE[:3, :3] -= 6.0 * _PE * _A * np.eye(3)
+_LONE_FREE[3:6, 3:6] -= 8.0 * _PE * _A**3 * np.eye(3)
 
 # ----------------------------------------------------------------------------- compiled kernels
 
@@ -189,21 +200,7 @@ def _far_field_rows(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     n = pos.shape[0]
     r = np.linalg.inv(grand_mobility(pos, walls, h))
     _flip_strain(r)
-    return _uo_rows(r, n)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _uo_rows(res11: np.ndarray, n: int) -> np.ndarray:
-    """(U, Ω) rows (6N, 11N) of a bead-major 11N matrix, columns reordered as in `shells_resistance`."""
-    out = np.empty((6 * n, 11 * n))
-    for i in range(n):
-        for a in range(6):
-            for j in range(n):
-                for c in range(6):
-                    out[6 * i + a, 6 * j + c] = res11[11 * i + a, 11 * j + c]
-                for c in range(5):
-                    out[6 * i + a, 6 * n + 5 * j + c] = res11[11 * i + a, 11 * j + 6 + c]
-    return out
+    return uo_rows(r, n)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -226,10 +223,7 @@ def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     n = pos.shape[0]
     d = shells_resistance(pos, walls, h)
     one = np.zeros((1, 3))
-    lone_free = shells_resistance(one, False, 1.0)  # a free lone shell minus the exact sphere
-    for c in range(3):
-        lone_free[c, c] -= 6.0 * _PE * _A
-        lone_free[3 + c, 3 + c] -= 8.0 * _PE * _A**3
+    lone_free = _LONE_FREE
     idx = np.empty(1, dtype=np.int64)
     for i in range(n):
         idx[0] = i
@@ -247,7 +241,7 @@ def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             for k in range(3):
                 two[1, k] = pos[j, k] - pos[i, k]
             pair_far_field_resistance(two[1], r22)
-            part = shells_resistance(two, False, 1.0) - _uo_rows(r22, 2)
+            part = shells_resistance(two, False, 1.0) - uo_rows(r22, 2)
             for p in range(2):
                 idx[0] = p
                 _add_block(part, lone_free, idx, 2, -1.0)
@@ -270,7 +264,7 @@ def mbsd_rows(pos: np.ndarray, walls: bool, h: float) -> tuple:
     """R_MBSD on the (U, Ω) rows: R_VV (6N, 6N) and R_VE (6N, 5N), Jeffrey–Onishi convention (as `sd`)."""
     n = pos.shape[0]
     lmat = sd_lubrication(pos, walls, h)
-    r = _shells_beyond_pairs(pos, walls, h) + _uo_rows(lmat, n)  # R_SD − R_ff = L
+    r = _shells_beyond_pairs(pos, walls, h) + uo_rows(lmat, n)  # R_SD − R_ff = L
     rvv = np.empty((6 * n, 6 * n))
     for a in range(6 * n):
         for b in range(a, 6 * n):

@@ -268,22 +268,22 @@ def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
 def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``sd`` level."""
     n = pos.shape[0]
-    res = sd_resistance(pos, walls, h)
-    vi = np.empty(6 * n, dtype=np.int64)
-    ei = np.empty(5 * n, dtype=np.int64)
+    r = uo_rows(sd_resistance(pos, walls, h), n)
+    return bead_mobility_from_rows(np.ascontiguousarray(r[:, : 6 * n]), np.ascontiguousarray(r[:, 6 * n :]), pos, flow)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def uo_rows(res11: np.ndarray, n: int) -> np.ndarray:
+    """The (U, Ω) rows (6N, 11N) of a bead-major 11N matrix, columns reordered: (U, Ω) bead-major, then E."""
+    out = np.empty((6 * n, 11 * n))
     for i in range(n):
-        for k in range(6):
-            vi[6 * i + k] = 11 * i + k
-        for k in range(5):
-            ei[5 * i + k] = 11 * i + 6 + k
-    rvv = np.empty((6 * n, 6 * n))
-    rve = np.empty((6 * n, 5 * n))
-    for a_ in range(6 * n):
-        for b_ in range(6 * n):
-            rvv[a_, b_] = res[vi[a_], vi[b_]]
-        for b_ in range(5 * n):
-            rve[a_, b_] = res[vi[a_], ei[b_]]
-    return bead_mobility_from_rows(rvv, rve, pos, flow)
+        for a in range(6):
+            for j in range(n):
+                for c in range(6):
+                    out[6 * i + a, 6 * j + c] = res11[11 * i + a, 11 * j + c]
+                for c in range(5):
+                    out[6 * i + a, 6 * n + 5 * j + c] = res11[11 * i + a, 11 * j + 6 + c]
+    return out
 
 
 @nb.njit(cache=True, error_model="numpy")
