@@ -28,6 +28,7 @@ import os
 import tempfile
 import threading
 import time
+import traceback
 import weakref
 from collections import deque
 from contextlib import contextmanager
@@ -355,7 +356,15 @@ class Explorer(pn.viewable.Viewer):
                 # seen once per few CI load tests: a compiled stepper "returned a result with an exception
                 # set" (an interpreter-level fault, not the physics); the step was not taken, so the state
                 # is the last good one and the next frame retries instead of stopping the run
-                self._transient_faults.append(f"{type(exc).__name__}: {exc}"[:200])
+                # keep what the kernel left set (CPython chains it as the cause) to find where it comes from
+                cause = exc.__cause__ or exc.__context__
+                seen = f"{type(exc).__name__}: {exc}"[:160]
+                if cause is not None:
+                    where = traceback.extract_tb(cause.__traceback__)[-1:] if cause.__traceback__ else []
+                    seen += f" <- {type(cause).__name__}: {cause}"[:160] + "".join(
+                        f" at {f.filename.rsplit('/', 1)[-1]}:{f.lineno} {f.name}" for f in where
+                    )
+                self._transient_faults.append(seen)
             except Exception as exc:  # never let the worker die silently
                 self._errors[0] = f"**The simulation failed:** {type(exc).__name__}: {exc}"
                 self.playing = False

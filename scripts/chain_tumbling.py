@@ -27,7 +27,6 @@ from pathlib import Path
 import numpy as np
 
 import fibersim as fs
-from fibersim.flow import bead_ambient_strain, bead_free_stream
 from fibersim.units import HYDRO_CODE
 from fibersim.velocity import mobility_and_ambient
 
@@ -51,18 +50,8 @@ def package_response(level: str):
 
 def reference_response(n_blobs: int):
     """``response(pos)`` of the reference's MB-SD at a shell resolution, free space."""
-
-    def response(pos: np.ndarray):
-        n = pos.shape[0]
-        vv, ve = mb.mbsd_resistance(pos, n_blobs, False, 1.0)
-        rhs = np.zeros((6 * n, 3 * n + 1))
-        for i in range(n):
-            rhs[6 * i : 6 * i + 3, 3 * i : 3 * i + 3] = np.eye(3)
-        rhs[:, -1] = ve @ bead_ambient_strain(pos, SHEAR)
-        x = np.linalg.solve(vv, rhs).reshape(n, 6, 3 * n + 1)[:, :3, :].reshape(3 * n, 3 * n + 1)
-        return x[:, :-1], x[:, -1] + bead_free_stream(pos, SHEAR, True)
-
-    return response
+    resist = mb.mbsd_resistance_rows(n_blobs, False, 1.0)
+    return lambda pos: mb.mobility_and_ambient(pos, resist, SHEAR)
 
 
 def rigid_rotation(pos: np.ndarray, response) -> np.ndarray:

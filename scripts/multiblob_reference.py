@@ -203,16 +203,27 @@ def window_resistance(
     return 0.5 * (vv + vv.T), ve
 
 
-def velocity(pos: np.ndarray, force: np.ndarray, resist, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
-    """Bead velocities (N, 3) of force-given, torque-free beads for a (U, Ω)-row resistance ``resist(pos)``."""
+def mobility_and_ambient(pos: np.ndarray, resist, flow: np.ndarray):
+    """``(M (3N, 3N), U_amb (3N,))`` of force-given, torque-free beads for a (U, Ω)-row resistance ``resist(pos)``.
+
+    The bead velocities are M·F + U_amb: one solve of the (U, Ω) rows for the 3N unit forces and the
+    ambient strain's stresslet coupling R_VE·E∞ together, then the free stream at the bead centres.
+    """
     pos = np.ascontiguousarray(pos, dtype=float)
     n = pos.shape[0]
     vv, ve = resist(pos)
-    rhs = ve @ bead_ambient_strain(pos, flow)
+    rhs = np.zeros((6 * n, 3 * n + 1))
     for i in range(n):
-        rhs[6 * i : 6 * i + 3] += force[i]
-    v = np.linalg.solve(vv, rhs).reshape(n, 6)[:, :3]
-    return v + bead_free_stream(pos, flow, True).reshape(n, 3)
+        rhs[6 * i : 6 * i + 3, 3 * i : 3 * i + 3] = np.eye(3)
+    rhs[:, -1] = ve @ bead_ambient_strain(pos, flow)
+    x = np.linalg.solve(vv, rhs).reshape(n, 6, 3 * n + 1)[:, :3, :].reshape(3 * n, 3 * n + 1)
+    return x[:, :-1], x[:, -1] + bead_free_stream(pos, flow, True)
+
+
+def velocity(pos: np.ndarray, force: np.ndarray, resist, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """Bead velocities (N, 3) of force-given, torque-free beads for a (U, Ω)-row resistance ``resist(pos)``."""
+    m, u_amb = mobility_and_ambient(pos, resist, flow)
+    return (m @ np.ravel(force) + u_amb).reshape(-1, 3)
 
 
 def fiber_velocity(pos: np.ndarray, model: fs.FiberModel, resist) -> np.ndarray:

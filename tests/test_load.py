@@ -87,7 +87,8 @@ PROBE = textwrap.dedent(
                 [e.N, e.A, e.z0, e.hydrodynamics, bool(e.side_by_side), e.frames_drawn, dict(e._skips),
                  e._backlog(), e._idle.is_set(), bool(e.playing), [bool(r.done) for r in e.runs],
                  [m[:120] for m in e._errors if m],
-                 None if e._last_tick is None else round(time.perf_counter() - e._last_tick, 2)]
+                 None if e._last_tick is None else round(time.perf_counter() - e._last_tick, 2),
+                 list(e._transient_faults)]
                 for e in explorers
             ),
             "callbacks": sum(1 for o in running if o is not panel_timer),
@@ -323,7 +324,7 @@ def test_every_session_runs_a_simulation(load):
     assert not idle, (
         f"the server drew no frame for {idle} in the second half of the load; the explorers [N, A, z0, level, "
         f"side by side, frames drawn, skipped ticks, backlog, idle, playing, runs done, errors, s since the last "
-        f"tick] {half} -> {end}; the server's log ends:\n{load['log_tail']()}"
+        f"tick, retried faults] {half} -> {end}; the server's log ends:\n{load['log_tail']()}"
     )
     # ... and they keep reaching every client. These 8 Python clients share one interpreter lock; in CI one
     # once went 10 s without a message (cause not found; the check above now tells a session that stops
@@ -334,8 +335,8 @@ def test_every_session_runs_a_simulation(load):
     assert not stalled, (
         f"no frame reached the clients of {stalled} in the last {t_end - t_mid:.0f} s; frames per client "
         f"{before} -> {last}; the server's explorers [N, A, z0, level, side by side, frames drawn, skipped "
-        f"ticks, backlog, idle, playing, runs done, errors, s since the last tick] at half time {half} and at the "
-        f"end {end}; the server's log ends:\n{load['log_tail']()}"
+        f"ticks, backlog, idle, playing, runs done, errors, s since the last tick, retried faults] at half time "
+        f"{half} and at the end {end}; the server's log ends:\n{load['log_tail']()}"
     )
 
 
