@@ -17,11 +17,13 @@ Since R_SD = R_ff + L (L: `stokesian.sd_lubrication`), the whole-fiber far field
 ``sd``'s (exact near contact, FTS far field beyond); what changes is the part of three beads and more, and
 of a pair with a wall. For one bead, or beads whose many-body part vanishes, this is ``sd`` exactly.
 
-Resolution: 12 blobs over-resolve the change. Measured with `scripts/multiblob_reference.py` (42 and 162
-blobs, docs/validation.md §3c): the static change converges 12 → 42 → 162 as 1.39 : 1.04 : 1, and the N = 10
-accumulation planes move by 0.86 (A = 0.5) and 0.92 (A = 2) of the 12-blob shift at 42 blobs. The level
-uses 12 blobs as they are (no rescaling). Cost: one dense solve of the 36N blob mobility per evaluation
-(~10–20× ``sd``, docs/performance.md); the beads are force-given, torque-free and rigid as in ``sd``.
+Resolution: 12 blobs over-resolve the change, so this level's figures are an upper bound of the
+many-body effect. Measured with `scripts/multiblob_reference.py` (42 and 162 blobs, docs/validation.md §3c)
+and `scripts/chain_tumbling.py` (§4): the N = 10 plane shifts keep 0.84–0.93 of the 12-blob shift at 42
+blobs and 0.38–0.79 at 162 (first flip from the `sd` orbit), the many-body part of the tumbling period 0.78
+and 0.57 (a rigid chain: 0.77, 0.57, 0.50 at 42, 162, 642). The level uses 12 blobs as they are (no rescaling).
+Cost: one dense solve of the 36N blob mobility per evaluation (~10–20× ``sd``, docs/performance.md); the beads are
+force-given, torque-free and rigid as in ``sd``.
 """
 
 from __future__ import annotations
