@@ -176,36 +176,47 @@ def pair_far_field_resistance(rvec: np.ndarray, out: np.ndarray) -> None:
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _add_pair(res: np.ndarray, r2: np.ndarray, i: int, j: int, w: float) -> None:
+    """res (11N, 11N) += w · r2 (22, 22), the pair (i, j)'s two-sphere matrix, bead-major."""
+    for p in range(2):
+        op = 11 * (i if p == 0 else j)
+        for q in range(2):
+            oq = 11 * (i if q == 0 else j)
+            for k in range(11):
+                for m in range(11):
+                    res[op + k, oq + m] += w * r2[11 * p + k, 11 * q + m]
+
+
+@nb.njit(cache=True, error_model="numpy")
 def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """The near-field part L (11N, 11N) of R_SD = R∞ + L, Jeffrey–Onishi convention: the pairs' switched-off
     ``w (R_2B,exact − R_2B,∞)`` and, with ``walls``, each bead's sphere–wall lubrication."""
     n = pos.shape[0]
     res = np.zeros((11 * n, 11 * n))
-    lub._assemble(
-        pos, _A, VISCOSITY, True, True, lub.PAIR_XI_ON, lub.PAIR_XI_OFF, lub.XI_MIN,
-        lub._RAW_T, lub._REM_T, lub._GTAB, lub._PAR, lub._C0, lub._IDX, lub._NF, res,
-    )  # fmt: skip
     f = np.empty(22)
+    f_far = np.empty(22)
     r2 = np.empty((22, 22))
     for i in range(n):
         for j in range(i + 1, n):
             rv = pos[j] - pos[i]
             r = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
-            w = lub.smooth_cutoff(max(r / _A - 2.0, lub.XI_MIN), lub.PAIR_XI_ON, lub.PAIR_XI_OFF)
+            xi = max(r / _A - 2.0, lub.XI_MIN)
+            w = lub.smooth_cutoff(xi, lub.PAIR_XI_ON, lub.PAIR_XI_OFF)
             if w == 0.0:
                 continue
-            if pff.HAVE_TABLE and pff.R_MIN <= r <= pff.R_MAX:  # R_2B,∞ from its 22 scalars
-                pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f)
+            lub._scalars_exact(xi, lub._RAW_T, lub._REM_T, lub._GTAB, lub._PAR, lub._C0, lub._IDX, f)
+            if pff.HAVE_TABLE and pff.R_MIN <= r <= pff.R_MAX:
+                # R_2B,∞ from its 22 scalars: the pair matrix is linear in them, so one matrix of the difference
+                pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f_far)
+                for k in range(22):
+                    f[k] -= f_far[k]
                 lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
-            else:  # overlapping pair: invert its grand mobility
+                _add_pair(res, r2, i, j, w)
+            else:  # overlapping pair: the exact matrix, minus the inverse of its grand mobility
+                lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
+                _add_pair(res, r2, i, j, w)
                 pair_far_field_resistance(rv, r2)
-            for p in range(2):
-                op = 11 * (i if p == 0 else j)
-                for q in range(2):
-                    oq = 11 * (i if q == 0 else j)
-                    for k in range(11):
-                        for m in range(11):
-                            res[op + k, oq + m] -= w * r2[11 * p + k, 11 * q + m]
+                _add_pair(res, r2, i, j, -w)
     if walls:
         wl = np.zeros(3)
         for i in range(n):

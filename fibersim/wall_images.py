@@ -27,16 +27,48 @@ _C8 = 1.0 / (8.0 * np.pi * VISCOSITY)
 MIRROR = np.array([1.0, 1.0, -1.0, -1.0, -1.0, 1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
 
 
+def _nonzeros(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per row of ``rows`` (m, k): its nonzero columns (m, w), values (m, w) and count (m,), zero-padded."""
+    width = int((rows != 0.0).sum(axis=1).max())
+    idx = np.zeros((rows.shape[0], width), dtype=np.int64)
+    val = np.zeros((rows.shape[0], width))
+    cnt = np.zeros(rows.shape[0], dtype=np.int64)
+    for p, row in enumerate(rows):
+        nz = np.flatnonzero(row)
+        idx[p, : nz.size], val[p, : nz.size], cnt[p] = nz, row[nz], nz.size
+    return idx, val, cnt
+
+
+# the projections are sparse (20 nonzeros each of 132): applied as index lists, not as matrix products
+_ROW_IDX, _ROW_VAL, _ROW_CNT = _nonzeros(PROJECT_ROWS)
+_COL_IDX, _COL_VAL, _COL_CNT = _nonzeros(np.ascontiguousarray(PROJECT_COLS.T))
+#: the sign of each of the 12 Cartesian rows/columns (u or F 3, then ∂_q u_i or D^{qi} at 3 + 3q + i) under z → −z
+_CART_MIRROR = np.array([1.0, 1.0, -1.0] + [s * t for s in (1.0, 1.0, -1.0) for t in (1.0, 1.0, -1.0)])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _project(cart: np.ndarray, out: np.ndarray) -> None:
+    """``out`` (11, 11) = _C8 · PROJECT_ROWS @ cart (12, 12) @ PROJECT_COLS, from the projections' nonzeros."""
+    tmp = np.zeros((11, 12))
+    for p in range(11):
+        for a in range(_ROW_CNT[p]):
+            r, v = _ROW_IDX[p, a], _ROW_VAL[p, a]
+            for c in range(12):
+                tmp[p, c] += v * cart[r, c]
+    for p in range(11):
+        for q in range(11):
+            s = 0.0
+            for b in range(_COL_CNT[q]):
+                s += tmp[p, _COL_IDX[q, b]] * _COL_VAL[q, b]
+            out[p, q] = _C8 * s
+
+
 @nb.njit(cache=True, error_model="numpy")
 def wall_image_block(dx: float, dy: float, zi: float, zj: float, out: np.ndarray) -> None:
     """The single-wall (z = 0) image block (11, 11), ``[U; Ω; −E]_i ← [F; T; S]_j``, into ``out``."""
     cart = np.empty((12, 12))
     cartesian_images(dx, dy, zi, zj, _A, cart)
-    tmp = PROJECT_ROWS @ cart
-    res = tmp @ PROJECT_COLS
-    for p in range(11):
-        for q in range(11):
-            out[p, q] = _C8 * res[p, q]
+    _project(cart, out)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -44,21 +76,27 @@ def add_wall_images(pos: np.ndarray, h: float, g: np.ndarray, skip_translation: 
     """Add both walls' images to the bead-major grand mobility ``g`` (11N, 11N) in place.
 
     ``skip_translation``: leave the U ← F blocks alone (they already hold `fibersim.rpy`'s correction).
+    The top wall's Cartesian block is mirrored (``_CART_MIRROR``) and added to the bottom's before the one
+    projection: the projection commutes with the mirror (``MIRROR`` on the 11 components).
     """
     n = pos.shape[0]
-    bot = np.empty((11, 11))
-    top = np.empty((11, 11))
+    bot = np.empty((12, 12))
+    top = np.empty((12, 12))
+    v = np.empty((11, 11))
     for i in range(n):
         for j in range(i, n):  # the image couplings are reciprocal: block (j, i) is block (i, j) transposed
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
-            wall_image_block(dx, dy, pos[i, 2], pos[j, 2], bot)
-            wall_image_block(dx, dy, h - pos[i, 2], h - pos[j, 2], top)
+            cartesian_images(dx, dy, pos[i, 2], pos[j, 2], _A, bot)
+            cartesian_images(dx, dy, h - pos[i, 2], h - pos[j, 2], _A, top)
+            for p in range(12):
+                for q in range(12):
+                    bot[p, q] += _CART_MIRROR[p] * _CART_MIRROR[q] * top[p, q]
+            _project(bot, v)
             for p in range(11):
                 for q in range(11):
                     if skip_translation and p < 3 and q < 3:
                         continue
-                    v = bot[p, q] + MIRROR[p] * MIRROR[q] * top[p, q]
-                    g[11 * i + p, 11 * j + q] += v
+                    g[11 * i + p, 11 * j + q] += v[p, q]
                     if j != i:
-                        g[11 * j + q, 11 * i + p] += v
+                        g[11 * j + q, 11 * i + p] += v[p, q]

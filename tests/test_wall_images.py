@@ -8,7 +8,7 @@ import pytest
 from fibersim import rpy
 from fibersim.stokesian import grand_mobility
 from fibersim.units import BEAD_RADIUS, VISCOSITY
-from fibersim.wall_images import MIRROR, wall_image_block
+from fibersim.wall_images import MIRROR, add_wall_images, wall_image_block
 
 A = BEAD_RADIUS
 MU_T = 1.0 / (6 * np.pi * VISCOSITY * A)
@@ -100,3 +100,18 @@ def test_the_two_walls_are_mirror_images():
     s = np.tile(MIRROR, len(pos))
     g, gm = grand_mobility(pos, True, h), grand_mobility(mirrored, True, h)
     assert np.allclose(gm, s[:, None] * g * s[None, :], rtol=1e-10, atol=1e-14)
+
+
+def test_both_walls_summed_before_projection_equal_the_two_projected_blocks():
+    """add_wall_images mirrors the top wall's Cartesian block and projects once: the same as projecting each."""
+    h = 12.0
+    pos = _chain(3, 1.5, 40.0)
+    g = np.zeros((33, 33))
+    add_wall_images(pos, h, g, False)
+    for i, j in ((0, 0), (0, 2), (2, 1)):
+        bot, top = np.zeros((11, 11)), np.zeros((11, 11))
+        d = pos[i] - pos[j]
+        wall_image_block(d[0], d[1], pos[i, 2], pos[j, 2], bot)
+        wall_image_block(d[0], d[1], h - pos[i, 2], h - pos[j, 2], top)
+        ref = bot + MIRROR[:, None] * top * MIRROR[None, :]
+        assert np.allclose(g[11 * i : 11 * i + 11, 11 * j : 11 * j + 11], ref, rtol=1e-12, atol=1e-15)

@@ -1,0 +1,57 @@
+"""Where an ``sd`` evaluation's time goes, and its throughput (issue 8, docs/performance.md).
+
+Per call (ms, best of 7): ``sd_velocity`` (a stage evaluation), ``sd_mobility_and_ambient`` (the
+Jacobian's mobility, once per step), ``sd_lubrication`` and the walled ``grand_mobility``; then
+``Simulation.advance`` over 300 t0 (t0/s). N = 10, walls, a fiber after 100 t0 of A = 0.5 from z0 = 8.
+To compare two checkouts, alternate them on one machine, e.g.::
+
+    for r in 1 2 3; do for w in ../base .; do PYTHONPATH=$w OPENBLAS_NUM_THREADS=1 \\
+        python -m benchmarks.sd_parts; done; done
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+
+import fibersim as fs
+from fibersim import stokesian as st
+
+
+def best_ms(fn, *args, n: int = 200, repeats: int = 7) -> float:
+    """Milliseconds per call of ``fn(*args)``: best over ``repeats`` loops of ``n`` calls."""
+    fn(*args)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn(*args)
+        best = min(best, (time.perf_counter() - t0) / n)
+    return 1e3 * best
+
+
+def main() -> None:
+    sim = fs.Simulation(fs.FiberModel(N=10, A=0.5, z0=8.0, hydrodynamics="sd"))
+    sim.advance(100.0, 100.0)
+    pos = np.ascontiguousarray(sim.positions)
+    m = sim.model
+    force = fs.forces.elastic_force(pos, m.k, m.l0, m.A)
+    flow = m.flow.coefficients
+    out = {
+        "source": fs.__file__,
+        "velocity_ms": best_ms(st.sd_velocity, pos, force, True, m.h, flow),
+        "mobility_ms": best_ms(st.sd_mobility_and_ambient, pos, True, m.h, flow),
+        "lubrication_ms": best_ms(st.sd_lubrication, pos, True, m.h),
+        "grand_mobility_walls_ms": best_ms(st.grand_mobility, pos, True, m.h),
+    }
+    run = fs.Simulation(fs.FiberModel(N=10, A=0.5, z0=8.0, hydrodynamics="sd"), positions=sim.positions, time=sim.time)
+    t0 = time.perf_counter()
+    run.advance(sim.time + 300.0, 300.0)
+    out["advance_t0_per_s"] = 300.0 / (time.perf_counter() - t0)
+    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in out.items()}))
+
+
+if __name__ == "__main__":
+    main()
