@@ -126,13 +126,14 @@ def _cmd_zc(args: argparse.Namespace) -> int:
     model = model_from_args(args, z0=args.h / 4 if hasattr(args, "h") else 12.5).validate()
     result = accumulation_planes(
         model.N, model.A, walls=model.walls, hydrodynamics=model.hydrodynamics, budget=args.budget,
-        progress=not (args.quiet or args.json), **_planes_kwargs(model),
+        progress=not (args.quiet or args.json), map_range=args.map_range, **_planes_kwargs(model),
     )  # fmt: skip
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
     where = "with walls" if model.walls else "without walls"
-    print(f"N = {model.N}, A = {model.A:g}, {where}, {model.hydrodynamics}: {result.message}")
+    band = "" if result.map_range is None else f", map runs from z = {result.map_range[0]:g} … {result.map_range[1]:g}"
+    print(f"N = {model.N}, A = {model.A:g}, {where}, {model.hydrodynamics}{band}: {result.message}")
     for p in sorted(result.planes, key=lambda p: -p.z_c):
         mode = "" if p.mode is None else f"mode {p.mode}"
         extra = f"  Γ = {p.gamma:.1f}  {mode}" if p.stability == "stable" else ""
@@ -191,6 +192,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("zc", help="find the accumulation planes z_c of one fiber")
     add_model_arguments(p, with_z0=False)
     p.add_argument("--budget", default="standard", choices=["quick", "standard", "full"], help="how much to simulate")
+    p.add_argument(
+        "--map-range", nargs=2, type=number("map_range"), default=None, metavar=("LO", "HI"),
+        help="start the map runs between these heights only (resolves planes closer than the full map's spacing)",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_zc)

@@ -441,6 +441,7 @@ class PlanesResult:
     wall_s: float = 0.0
     sim_time: float = 0.0
     settings: dict = field(default_factory=dict)  #: `run_settings`: version, h, k, l0, tolerances, budget
+    map_range: tuple | None = None  #: the map runs' range of starting heights when the caller narrowed it
 
     @property
     def stable(self) -> list:
@@ -462,6 +463,7 @@ class PlanesResult:
             "tumbling": [[round(a, 5), round(b, 8), round(c, 8)] for a, b, c in self.tumbling],
             "wall_s": round(self.wall_s, 2),
             "sim_time": round(self.sim_time, 1),
+            **({} if self.map_range is None else {"map_range": list(self.map_range)}),
             **self.settings,
         }
 
@@ -481,6 +483,7 @@ class PlanesResult:
             status=d["status"], planes=planes, runs=d["runs"], map_points=[tuple(x) for x in d["map_points"]],
             tumbling=[tuple(x) for x in d["tumbling"]], message=d.get("message", ""), wall_s=d.get("wall_s", 0.0),
             sim_time=d.get("sim_time", 0.0), settings=settings_of(d),
+            map_range=tuple(d["map_range"]) if d.get("map_range") else None,
         )  # fmt: skip
 
     def rows(self) -> list[dict]:
@@ -547,6 +550,21 @@ def z_range(N: int, walls: bool, h: float = 50.0, l0: float = 1.01) -> tuple[flo
     return lo, h / 2 - 1.5
 
 
+def check_map_range(map_range, N: int, walls: bool, h: float = 50.0, l0: float = 1.01) -> tuple[float, float]:
+    """A caller's map range (lo, hi) checked: lo < hi inside `z_range`'s full range, else a ParameterError."""
+    full_lo, full_hi = z_range(N, walls, h, l0)
+    try:
+        lo, hi = (float(v) for v in map_range)
+    except (TypeError, ValueError):
+        raise ParameterError(f"map_range must be two heights (lo, hi), got {map_range!r}") from None
+    if not (full_lo <= lo < hi <= full_hi):
+        raise ParameterError(
+            f"map_range ({lo:g}, {hi:g}) must satisfy {full_lo:.2f} ≤ lo < hi ≤ {full_hi:.2f} "
+            f"(the finder's full range for N = {N}, {'walls' if walls else 'no walls'}, h = {h:g})"
+        )
+    return lo, hi
+
+
 def plane_finder(
     N: int,
     A: float,
@@ -558,8 +576,13 @@ def plane_finder(
     l0: float = FINDER_DEFAULTS["l0"],
     rtol: float = FINDER_DEFAULTS["rtol"],
     atol: float = FINDER_DEFAULTS["atol"],
+    map_range: tuple[float, float] | None = None,
 ) -> Generator[list[RunSpec], list[RunResult], PlanesResult]:
-    """The plane finder as a generator: yields batches of `RunSpec`, receives their `RunResult` (same order)."""
+    """The plane finder as a generator: yields batches of `RunSpec`, receives their `RunResult` (same order).
+
+    ``map_range`` (lo, hi): start the map runs in this band only (inside `z_range`), to resolve planes
+    closer together than the full map's spacing; the centreline and "out" verdicts then need the full range.
+    """
     b = get_budget(budget)
     check_hydrodynamics(hydrodynamics)
     FiberModel(N=N, A=A, z0=h / 4, walls=walls, hydrodynamics=hydrodynamics, h=h, k=k, l0=l0).validate()
@@ -592,7 +615,8 @@ def plane_finder(
                     pts.append((dp[0], dp[1], ch.id))
         return sorted(pts)
 
-    lo, hi = z_range(N, walls, h, l0)
+    full_lo, full_hi = z_range(N, walls, h, l0)
+    lo, hi = (full_lo, full_hi) if map_range is None else check_map_range(map_range, N, walls, h, l0)
     # 1. the map
     absorb((yield [fresh(z, "map", b.map_flips) for z in np.linspace(lo, hi, b.n_grid)]))
     # 2. refine brackets
@@ -649,7 +673,7 @@ def plane_finder(
             first_batch.append(fresh(max(z_up, zr["z"] + 0.25), "mode-check", b.map_flips, walls_=False))
             checks.append((plane, chains[-2], chains[-1]))
     top = pts[-1] if pts else None
-    if top is not None and top[1] > 0 and top[0] >= hi - 1.0:
+    if top is not None and top[1] > 0 and top[0] >= hi - 1.0 and hi >= full_hi:
         planes.append(
             Plane(h / 2, h / 2 - top[0], "stable", None, 0.0, runs=[top[2]], note="drift towards the centreline")
         )
@@ -687,7 +711,7 @@ def plane_finder(
     went_out = any(c.last.event == "out" for c in map_chains)
     if stable:
         status, message = "ok", f"{len(stable)} stable plane(s)"
-    elif not walls and (went_out or (pts and pts[0][1] < 0)):
+    elif not walls and (went_out or (pts and pts[0][1] < 0 and lo <= full_lo)):
         status, message = "out", "no plane: fibers leave the channel range"
     else:
         status = "none"
@@ -704,6 +728,7 @@ def plane_finder(
         wall_s=sum(s.wall_s for s in _unique_segments(chains)),
         sim_time=sum(s.t_final - s.spec.time for s in _unique_segments(chains)),
         settings=run_settings(b, h=h, k=k, l0=l0, rtol=rtol, atol=atol),
+        map_range=None if map_range is None else (lo, hi),
     )  # fmt: skip
 
 
@@ -803,6 +828,7 @@ def accumulation_planes(
     budget: str | Budget = "standard",
     runner: Callable[[RunSpec], RunResult] | None = None,
     progress: bool = False,
+    map_range: tuple[float, float] | None = None,
     **model_kw,
 ) -> PlanesResult:
     """All accumulation planes of an (N, A) fiber in ``0 < z ≤ h/2`` (model.md §5), with error bars and modes.
@@ -811,9 +837,9 @@ def accumulation_planes(
     previews), 'standard' (a few minutes for N = 10) or 'full', or a
     `Budget`. ``model_kw``: h, k, l0, rtol, atol. Returns a `PlanesResult`
     with ``status`` 'ok', 'out' (no plane: fibers leave the channel range) or
-    'none'.
+    'none'. ``map_range`` (lo, hi) narrows the map to a band of starting heights (`plane_finder`).
     """
-    gen = plane_finder(N, A, walls=walls, hydrodynamics=hydrodynamics, budget=budget, **model_kw)
+    gen = plane_finder(N, A, walls=walls, hydrodynamics=hydrodynamics, budget=budget, map_range=map_range, **model_kw)
     bar = None
     if progress:
         from tqdm.auto import tqdm

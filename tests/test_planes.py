@@ -270,3 +270,34 @@ def test_shipped_planes_table():
     assert np.allclose(g, ok["gamma"], atol=0.01)
     n10 = df[(df["N"] == 10) & (df["walls"] == 1)]
     assert len(n10) >= 1
+
+
+def _close_band(z):
+    """Stable planes at 9.4 and 10.4 with separatrices at 9.9 and 11.0 between map points 3 d apart, and 22."""
+    return -0.03 * np.tanh((z - 9.4) * (z - 9.9) * (z - 10.4) * (z - 11.0) * (z - 22.0) / 10.0)
+
+
+def test_a_narrowed_map_range_resolves_planes_the_full_map_steps_over():
+    full = accumulation_planes(10, 0.05, budget="standard", runner=SyntheticMap(_close_band))
+    assert [round(p.z_c) for p in full.stable] == [22] and full.map_range is None
+    res = accumulation_planes(10, 0.05, budget="standard", runner=SyntheticMap(_close_band), map_range=(8.5, 12.0))
+    assert res.map_range == (8.5, 12.0)
+    assert [p.z_c for p in res.stable] == [pytest.approx(9.4, abs=0.1), pytest.approx(10.4, abs=0.1)]
+    assert [p.stability for p in res.planes] == ["stable", "unstable", "stable", "unstable"]
+    starts = [r["z0"] for r in res.runs if r["purpose"] in ("map", "refine")]
+    assert min(starts) == 8.5 and max(starts) == 12.0
+    assert not any(p.note for p in res.planes)  # a band below h/2 says nothing about the centreline
+    back = type(res).from_dict(json.loads(json.dumps(res.to_dict())))
+    assert back.map_range == (8.5, 12.0)
+
+
+@pytest.mark.parametrize("bad", [(12.0, 8.0), (2.0, 8.0), (8.0, 30.0), (8.0,)])
+def test_map_range_outside_the_full_range_is_a_parameter_error(bad):
+    with pytest.raises(ParameterError, match="map_range"):
+        accumulation_planes(10, 0.2, budget="quick", runner=SyntheticMap(two_planes), map_range=bad)
+
+
+def test_zc_bad_map_range_exit_2(capsys):
+    assert main(["zc", "--N", "10", "--A", "0.2", "--map-range", "12", "8", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and "map_range" in err and "≤ lo < hi ≤" in err
