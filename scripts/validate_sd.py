@@ -2,18 +2,46 @@
 
 Usage: python scripts/validate_sd.py A z0 [--t-end 100000] [--hydro sd] [--rtol 1e-6] [--out docs/data/sd_runs.jsonl]
 Appends one JSON line per chunk of simulated time: the flips so far, so an interrupted run keeps its data.
+``python scripts/validate_sd.py --summary FILE`` prints, per run (level, rtol, z0; its last line), the
+statistics of z_f after the first 20 flips: mean with a batch-means standard error (batches of 40 flips),
+range, half peak-to-peak, and the CV of the flip interval τ (an irregular attractor's is ≳ 0.1).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+
+import numpy as np
 
 import fibersim as fs
 
 
+def summary(path: str, skip: int = 20, batch: int = 40) -> None:
+    """Print the z_f statistics of each run in ``path`` (its last line per level, rtol, A, z0)."""
+    last: dict = {}
+    for line in open(path):
+        d = json.loads(line)
+        last[(d["hydro"], d.get("rtol") or 1e-6, d["A"], d["z0"])] = d
+    print("level  rtol   A      z0     t       flips  mean ± se        min     max     half-pp  CV(τ)")
+    for (hydro, rtol, a, z0), d in sorted(last.items()):
+        z, tau = np.array(d["z_f"][skip:]), np.diff(d["t_f"])[skip:]
+        if z.size < 2:
+            continue
+        nb = z.size // batch
+        se = np.std(z[: nb * batch].reshape(nb, batch).mean(1), ddof=1) / np.sqrt(nb) if nb > 1 else float("nan")
+        print(
+            f"{hydro:6s} {rtol:<6g} {a:<6g} {z0:<6g} {d['t']:<7.0f} {len(d['z_f']):<6d} {z.mean():7.3f} ± {se:5.3f}"
+            f"   {z.min():7.3f} {z.max():7.3f} {np.ptp(z) / 2:7.3f}  {tau.std() / tau.mean():6.3f}"
+        )
+
+
 def main() -> None:
+    if len(sys.argv) == 3 and sys.argv[1] == "--summary":
+        summary(sys.argv[2])
+        return
     p = argparse.ArgumentParser()
     p.add_argument("A", type=float)
     p.add_argument("z0", type=float)
