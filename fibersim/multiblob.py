@@ -143,6 +143,13 @@ _LONE_FREE = (_KP1.T @ np.linalg.solve(_free_rpy_nonoverlapping(SHELL_OFFSETS, B
 _LONE_FREE[:3, :3] -= 6.0 * _PE * _A * np.eye(3)
 _LONE_FREE[3:6, 3:6] -= 8.0 * _PE * _A**3 * np.eye(3)
 
+#: a lone free shell's blob mobility (3B, 3B), its Cholesky factor's inverse, and L0⁻¹ [K P] (3B, 11):
+#: a free pair's diagonal blocks, constant, so `free_pair_shells_resistance` factors only their Schur complement
+_M0 = _free_rpy_nonoverlapping(SHELL_OFFSETS, BLOB_RADIUS)
+_L0INV = np.ascontiguousarray(np.linalg.inv(np.linalg.cholesky(_M0)))
+_Y0 = np.ascontiguousarray(_L0INV @ _KP1)
+_G0 = np.ascontiguousarray(_Y0.T @ _Y0)  # the lone free shell's resistance Kᵀ M0⁻¹ [K P] rows, (11, 11)
+
 # ----------------------------------------------------------------------------- compiled kernels
 
 
@@ -197,6 +204,46 @@ def _gram_rows(m: np.ndarray, rhs: np.ndarray, rows: int, block: int) -> np.ndar
 
 
 @nb.njit(cache=True, error_model="numpy")
+def free_pair_shells_resistance(rvec: np.ndarray) -> np.ndarray:
+    """`shells_resistance` (12, 22) of a free pair of shells at separation rvec (3,) (bead 0 → bead 1).
+
+    The pair's blob mobility is [[M0, C], [Cᵀ, M0]] with M0 the constant lone shell's: with W = L0⁻¹ C,
+    the Schur complement S = M0 − WᵀW = Ls Lsᵀ and V = Ls⁻¹ [−Wᵀ Y0, K P], the resistance is
+    diag(Y0ᵀY0, 0) + VᵀV: one 36 × 36 Cholesky per pair instead of a 72 × 72 one.
+    """
+    nb3 = _KP1.shape[0]
+    two = np.zeros((2, 3))
+    for k in range(3):
+        two[1, k] = rvec[k]
+    m = blob_mobility(two, False, 1.0)
+    w = _L0INV @ np.ascontiguousarray(m[:nb3, nb3:])
+    s = np.ascontiguousarray(m[nb3:, nb3:]) - w.T @ w
+    ls = np.linalg.cholesky(s)
+    rhs = np.empty((nb3, 22))
+    rhs[:, :11] = -(w.T @ _Y0)
+    rhs[:, 11:] = _KP1
+    for r in range(nb3):  # forward substitution: rhs ← Ls⁻¹ rhs
+        for c in range(22):
+            acc = rhs[r, c]
+            for q in range(r):
+                acc -= ls[r, q] * rhs[q, c]
+            rhs[r, c] = acc / ls[r, r]
+    loc = rhs.T @ rhs  # (22, 22) in shell-major order: shell p's [U Ω E] at 11 p … 11 p + 10
+    for a in range(11):
+        for b in range(11):
+            loc[a, b] += _G0[a, b]
+    out = np.empty((12, 22))
+    for p in range(2):
+        for a in range(6):
+            for q in range(2):
+                for c in range(6):
+                    out[6 * p + a, 6 * q + c] = loc[11 * p + a, 11 * q + c]
+                for c in range(5):
+                    out[6 * p + a, 12 + 5 * q + c] = loc[11 * p + a, 11 * q + 6 + c]
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _far_field_rows(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """The FTS far-field resistance J G⁻¹ J on the (U, Ω) rows, (6N, 11N), in `shells_resistance`'s columns."""
     n = pos.shape[0]
@@ -243,7 +290,7 @@ def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             for k in range(3):
                 two[1, k] = pos[j, k] - pos[i, k]
             pair_far_field_resistance(two[1], r22)
-            part = shells_resistance(two, False, 1.0) - uo_rows(r22, 2)
+            part = free_pair_shells_resistance(two[1]) - uo_rows(r22, 2)
             for p in range(2):
                 idx[0] = p
                 _add_block(part, lone_free, idx, 2, -1.0)
