@@ -193,3 +193,13 @@ def test_a_fiber_started_near_the_wall_flips_at_mbsd_without_touching_it():
     assert traj.attrs["event"] == "t_end"
     assert len(traj.t_f) >= 1
     assert traj.positions.values[..., 2].min() > 0.5
+
+
+@pytest.mark.parametrize("rvec", [(1.01, 0.0, 0.0), (0.0, 0.0, 1.0), (0.7, 0.2, 0.75), (5.0, 1.0, -2.0)])
+def test_the_free_pair_schur_route_is_the_full_pair_solve(rvec):
+    """`free_pair_shells_resistance` (Schur complement on the lone-shell block) = the pair's 72 × 72 solve."""
+    from fibersim import multiblob as mbl
+
+    two = np.array([[0.0, 0.0, 0.0], rvec])
+    ref = mbl.shells_resistance(two, False, 1.0)
+    np.testing.assert_allclose(mbl.free_pair_shells_resistance(two[1]), ref, rtol=0, atol=1e-13 * np.abs(ref).max())
