@@ -13,10 +13,8 @@ import argparse
 import json
 import time
 
-import numpy as np
-
 import fibersim as fs
-from benchmarks.timing import best_times, load
+from benchmarks.timing import bent_fiber_state, best_times, load
 from fibersim.units import HYDRO_CODE
 
 
@@ -27,12 +25,7 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=2)
     args = p.parse_args()
     fs.compile_levels(args.levels)
-    start = fs.Simulation(fs.FiberModel(N=10, A=0.5, z0=8.0, hydrodynamics="sd"))
-    start.advance(100.0, 100.0)
-    pos = np.ascontiguousarray(start.positions)
-    m = start.model
-    force = fs.forces.elastic_force(pos, m.k, m.l0, m.A)
-    flow = m.flow.coefficients
+    start, pos, m, force, flow = bent_fiber_state()
 
     def evaluation(level: str):
         kernel = fs.velocity.VELOCITY_AT_LEVEL[HYDRO_CODE[level]]  # the level's own compiled kernel

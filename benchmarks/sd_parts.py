@@ -14,9 +14,8 @@ from __future__ import annotations
 import json
 import time
 
-import numpy as np
-
 import fibersim as fs
+from benchmarks.timing import bent_fiber_state
 from fibersim import stokesian as st
 
 
@@ -33,12 +32,7 @@ def best_ms(fn, *args, n: int = 200, repeats: int = 7) -> float:
 
 
 def main() -> None:
-    sim = fs.Simulation(fs.FiberModel(N=10, A=0.5, z0=8.0, hydrodynamics="sd"))
-    sim.advance(100.0, 100.0)
-    pos = np.ascontiguousarray(sim.positions)
-    m = sim.model
-    force = fs.forces.elastic_force(pos, m.k, m.l0, m.A)
-    flow = m.flow.coefficients
+    sim, pos, m, force, flow = bent_fiber_state()
     out = {
         "source": fs.__file__,
         "velocity_ms": best_ms(st.sd_velocity, pos, force, True, m.h, flow),

@@ -150,3 +150,17 @@ def drive(stepper, model, t_end: float, dt_sample: float = 1.0) -> dict:
             break
         y = y.copy()
     return {"wall": time.perf_counter() - t0, "status": int(status), "t": t, "n_steps": n_steps, "flips": flips}
+
+
+def bent_fiber_state():
+    """The levels' common test state: N = 10, walls, after 100 t0 of A = 0.5 from z0 = 8 at ``sd``.
+
+    Returns ``(sim, pos (N, 3), model, elastic force (N, 3), flow coefficients)``.
+    """
+    import fibersim as fs
+
+    sim = fs.Simulation(fs.FiberModel(N=10, A=0.5, z0=8.0, hydrodynamics="sd"))
+    sim.advance(100.0, 100.0)
+    pos = np.ascontiguousarray(sim.positions)
+    m = sim.model
+    return sim, pos, m, fs.forces.elastic_force(pos, m.k, m.l0, m.A), m.flow.coefficients
