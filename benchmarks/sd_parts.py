@@ -1,6 +1,6 @@
 """Where an ``sd`` evaluation's time goes, and its throughput (issue 8, docs/performance.md).
 
-Per call (ms, best of 7): ``sd_velocity`` (a stage evaluation), ``sd_mobility_and_ambient`` (the
+Per call (ms, best of 7 calibrated loops): ``sd_velocity`` (a stage evaluation), ``sd_mobility_and_ambient`` (the
 Jacobian's mobility, once per step), ``sd_lubrication`` and the walled ``grand_mobility``; then
 ``Simulation.advance`` over 300 t0 (t0/s). N = 10, walls, a fiber after 100 t0 of A = 0.5 from z0 = 8.
 To compare two checkouts, alternate them on one machine, e.g.::
@@ -15,20 +15,18 @@ import json
 import time
 
 import fibersim as fs
-from benchmarks.timing import bent_fiber_state
+from benchmarks.timing import bent_fiber_state, best_time
 from fibersim import stokesian as st
 
 
-def best_ms(fn, *args, n: int = 200, repeats: int = 7) -> float:
-    """Milliseconds per call of ``fn(*args)``: best over ``repeats`` loops of ``n`` calls."""
-    fn(*args)
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(n):
+def best_ms(fn, *args) -> float:
+    """Milliseconds per call of ``fn(*args)`` (`benchmarks.timing.best_time`)."""
+
+    def calls(reps: int) -> None:
+        for _ in range(reps):
             fn(*args)
-        best = min(best, (time.perf_counter() - t0) / n)
-    return 1e3 * best
+
+    return 1e3 * best_time(calls, budget=0.1, repeats=7)
 
 
 def main() -> None:

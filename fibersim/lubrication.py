@@ -686,6 +686,19 @@ def pair_lubrication_resistance(
 
 
 @nb.njit(cache=True)
+def add_pair_block(out, blk, i, j, w):
+    """out (nN, nN) += w · blk (2n, 2n), the two-sphere matrix of spheres i and j, sphere-major (n = 11 or 6)."""
+    n = blk.shape[0] // 2
+    for p in range(2):
+        op = (i if p == 0 else j) * n
+        for q in range(2):
+            oq = (i if q == 0 else j) * n
+            for k in range(n):
+                for m in range(n):
+                    out[op + k, oq + m] += w * blk[p * n + k, q * n + m]
+
+
+@nb.njit(cache=True)
 def _assemble(pos, a, eta, fts, exact, xi_on, xi_off, xi_min, raw_t, rem_t, gtab, par, c0, idx, nf, out):
     n_b = pos.shape[0]
     n = 11 if fts else 6
@@ -704,13 +717,7 @@ def _assemble(pos, a, eta, fts, exact, xi_on, xi_off, xi_min, raw_t, rem_t, gtab
             else:
                 _scalars_asymptotic(xi, nf, False, f)
             _pair_matrix(rv, f, a, eta, fts, blk)
-            for p in range(2):
-                op = (i if p == 0 else j) * n
-                for q in range(2):
-                    oq = (i if q == 0 else j) * n
-                    for k in range(n):
-                        for m in range(n):
-                            out[op + k, oq + m] += w * blk[p * n + k, q * n + m]
+            add_pair_block(out, blk, i, j, w)
 
 
 def assemble_pair_lubrication(

@@ -138,17 +138,16 @@ SHELL_OFFSETS, BLOB_RADIUS = shell(SHELL_BLOBS)
 _SCALE = _A / BLOB_RADIUS  # M(r; a_b) = s M(r s; a), s = a / a_b: the mobility is of degree −1 in lengths
 _K1, _P1 = rigid_maps(SHELL_OFFSETS)
 _KP1 = np.ascontiguousarray(np.hstack([_K1, _P1]))  # (3B, 11)
-#: a free lone shell's (U, Ω) rows minus the exact sphere's, (6, 11): the same for every bead, every call
-_LONE_FREE = (_KP1.T @ np.linalg.solve(_free_rpy_nonoverlapping(SHELL_OFFSETS, BLOB_RADIUS), _KP1))[:6].copy()
-_LONE_FREE[:3, :3] -= 6.0 * _PE * _A * np.eye(3)
-_LONE_FREE[3:6, 3:6] -= 8.0 * _PE * _A**3 * np.eye(3)
-
 #: a lone free shell's blob mobility (3B, 3B), its Cholesky factor's inverse, and L0⁻¹ [K P] (3B, 11):
 #: a free pair's diagonal blocks, constant, so `free_pair_shells_resistance` factors only their Schur complement
 _M0 = _free_rpy_nonoverlapping(SHELL_OFFSETS, BLOB_RADIUS)
 _L0INV = np.ascontiguousarray(np.linalg.inv(np.linalg.cholesky(_M0)))
 _Y0 = np.ascontiguousarray(_L0INV @ _KP1)
 _G0 = np.ascontiguousarray(_Y0.T @ _Y0)  # the lone free shell's resistance Kᵀ M0⁻¹ [K P] rows, (11, 11)
+#: a free lone shell's (U, Ω) rows minus the exact sphere's, (6, 11): the same for every bead, every call
+_LONE_FREE = _G0[:6].copy()
+_LONE_FREE[:3, :3] -= 6.0 * _PE * _A * np.eye(3)
+_LONE_FREE[3:6, 3:6] -= 8.0 * _PE * _A**3 * np.eye(3)
 
 # ----------------------------------------------------------------------------- compiled kernels
 

@@ -176,18 +176,6 @@ def pair_far_field_resistance(rvec: np.ndarray, out: np.ndarray) -> None:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _add_pair(res: np.ndarray, r2: np.ndarray, i: int, j: int, w: float) -> None:
-    """res (11N, 11N) += w · r2 (22, 22), the pair (i, j)'s two-sphere matrix, bead-major."""
-    for p in range(2):
-        op = 11 * (i if p == 0 else j)
-        for q in range(2):
-            oq = 11 * (i if q == 0 else j)
-            for k in range(11):
-                for m in range(11):
-                    res[op + k, oq + m] += w * r2[11 * p + k, 11 * q + m]
-
-
-@nb.njit(cache=True, error_model="numpy")
 def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """The near-field part L (11N, 11N) of R_SD = R∞ + L, Jeffrey–Onishi convention: the pairs' switched-off
     ``w (R_2B,exact − R_2B,∞)`` and, with ``walls``, each bead's sphere–wall lubrication."""
@@ -211,12 +199,12 @@ def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
                 for k in range(22):
                     f[k] -= f_far[k]
                 lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
-                _add_pair(res, r2, i, j, w)
+                lub.add_pair_block(res, r2, i, j, w)
             else:  # overlapping pair: the exact matrix, minus the inverse of its grand mobility
                 lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
-                _add_pair(res, r2, i, j, w)
+                lub.add_pair_block(res, r2, i, j, w)
                 pair_far_field_resistance(rv, r2)
-                _add_pair(res, r2, i, j, -w)
+                lub.add_pair_block(res, r2, i, j, -w)
     if walls:
         wl = np.zeros(3)
         for i in range(n):
