@@ -1,8 +1,8 @@
 """Near-field (`sd`) validation runs for docs/validation.md (issue 8), saved as they go.
 
-Usage: python scripts/validate_sd.py A z0 [--t-end 100000] [--hydro sd] [--rtol 1e-6] [--out docs/data/sd_runs.jsonl]
+Usage: python scripts/validate_sd.py A z0 [--t-end 100000] [--hydro sd] [--rtol 1e-6] [--tilt DEG] [--bend KAPPA] [--out docs/data/sd_runs.jsonl]
 Appends one JSON line per chunk of simulated time: the flips so far, so an interrupted run keeps its data.
-``python scripts/validate_sd.py --summary FILE`` prints, per run (level, rtol, z0; its last line), the
+``python scripts/validate_sd.py --summary FILE`` prints, per run (level, rtol, A, z0, tilt, bend; its last line), the
 statistics of z_f after the first 20 flips: mean with a batch-means standard error (batches of 40 flips),
 range, half peak-to-peak, and the CV of the flip interval τ (an irregular attractor's is ≳ 0.1).
 """
@@ -24,18 +24,28 @@ def summary(path: str, skip: int = 20, batch: int = 40) -> None:
     last: dict = {}
     for line in open(path):
         d = json.loads(line)
-        last[(d["hydro"], d.get("rtol") or 1e-6, d["A"], d["z0"])] = d
-    print("level  rtol   A      z0     t       flips  mean ± se        min     max     half-pp  CV(τ)")
-    for (hydro, rtol, a, z0), d in sorted(last.items()):
+        last[(d["hydro"], d.get("rtol") or 1e-6, d["A"], d["z0"], d.get("tilt", 0.0), d.get("bend", 0.0))] = d
+    print("level  rtol   A      z0     tilt  bend   t       flips  mean ± se        min     max     half-pp  CV(τ)")
+    for (hydro, rtol, a, z0, tilt, bend), d in sorted(last.items()):
         z, tau = np.array(d["z_f"][skip:]), np.diff(d["t_f"])[skip:]
         if z.size < 2:
             continue
         nb = z.size // batch
         se = np.std(z[: nb * batch].reshape(nb, batch).mean(1), ddof=1) / np.sqrt(nb) if nb > 1 else float("nan")
         print(
-            f"{hydro:6s} {rtol:<6g} {a:<6g} {z0:<6g} {d['t']:<7.0f} {len(d['z_f']):<6d} {z.mean():7.3f} ± {se:5.3f}"
+            f"{hydro:6s} {rtol:<6g} {a:<6g} {z0:<6g} {tilt:<5g} {bend:<6g} {d['t']:<7.0f} {len(d['z_f']):<6d} {z.mean():7.3f} ± {se:5.3f}"
             f"   {z.min():7.3f} {z.max():7.3f} {np.ptp(z) / 2:7.3f}  {tau.std() / tau.mean():6.3f}"
         )
+
+
+def bent_start(model: fs.FiberModel, curvature: float) -> np.ndarray:
+    """Bead centres (N, 3) on a circular arc of the given curvature (1/d, sign: bulge up) in the xz plane."""
+    s = (np.arange(model.N) - (model.N - 1) / 2) * model.l0  # arc length from the middle bead
+    phi = s * curvature
+    x, z = np.sin(phi) / curvature, (1 - np.cos(phi)) / curvature
+    pos = np.zeros((model.N, 3))
+    pos[:, 0], pos[:, 2] = x, model.z0 - z + z.mean()
+    return pos
 
 
 def main() -> None:
@@ -51,14 +61,18 @@ def main() -> None:
     p.add_argument("--hydro", default="sd")
     p.add_argument("--out", default="docs/data/sd_runs.jsonl")
     p.add_argument("--rtol", type=float, default=None, help="integrator rtol = atol (default: the model's)")
+    p.add_argument("--tilt", type=float, default=0.0, help="initial angle to the flow in the xz plane (degrees)")
+    p.add_argument("--bend", type=float, default=0.0, help="initial curvature of a C-shaped start (1/diameters)")
     args = p.parse_args()
     tol = {} if args.rtol is None else {"rtol": args.rtol, "atol": args.rtol}
-    sim = fs.Simulation(fs.FiberModel(N=args.N, A=args.A, z0=args.z0, hydrodynamics=args.hydro, **tol))
+    model = fs.FiberModel(N=args.N, A=args.A, z0=args.z0, tilt=args.tilt, hydrodynamics=args.hydro, **tol)
+    sim = fs.Simulation(model, positions=bent_start(model, args.bend) if args.bend else None)
     t0 = time.perf_counter()
     while sim.time < args.t_end and not sim.stopped:
         sim.advance(min(args.t_end, sim.time + args.chunk), args.chunk)
         rec = {
-            "hydro": args.hydro, "N": args.N, "A": args.A, "z0": args.z0, "rtol": sim.model.rtol, "t": sim.time,
+            "hydro": args.hydro, "N": args.N, "A": args.A, "z0": args.z0, "rtol": sim.model.rtol, "tilt": args.tilt,
+            "bend": args.bend, "t": sim.time,
             "wall_s": time.perf_counter() - t0, "event": str(sim.event) if sim.event else None,
             "t_f": [f.time for f in sim.flips], "z_f": [f.z_f for f in sim.flips],
         }  # fmt: skip
