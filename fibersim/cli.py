@@ -14,7 +14,12 @@ import sys
 from .model import FiberModel, ParameterError, allowed_range
 from .units import HYDRO_LEVELS
 
-_OTHER_RANGES = {"workers": "an integer ≥ 1", "t_end": "a finite number > 0", "dt_out": "a finite number > 0"}
+_OTHER_RANGES = {
+    "workers": "an integer ≥ 1",
+    "map_flips": "an integer 2 … 1000",
+    "t_end": "a finite number > 0",
+    "dt_out": "a finite number > 0",
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -121,11 +126,12 @@ def _planes_kwargs(model) -> dict:
 
 
 def _cmd_zc(args: argparse.Namespace) -> int:
-    from .planes import accumulation_planes
+    from .planes import accumulation_planes, get_budget
 
     model = model_from_args(args, z0=args.h / 4 if hasattr(args, "h") else 12.5).validate()
+    budget = get_budget(args.budget).with_map_flips(args.map_flips)
     result = accumulation_planes(
-        model.N, model.A, walls=model.walls, hydrodynamics=model.hydrodynamics, budget=args.budget,
+        model.N, model.A, walls=model.walls, hydrodynamics=model.hydrodynamics, budget=budget,
         progress=not (args.quiet or args.json), map_range=args.map_range, **_planes_kwargs(model),
     )  # fmt: skip
     if args.json:
@@ -195,6 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--map-range", nargs=2, type=number("map_range"), default=None, metavar=("LO", "HI"),
         help="start the map runs between these heights only (resolves planes closer than the full map's spacing)",
+    )  # fmt: skip
+    p.add_argument(
+        "--map-flips", type=number("map_flips", integer=True), default=None, metavar="N",
+        help="flips per map run (default: the budget's, 6 standard); longer maps see past a start's transient",
     )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -171,35 +171,46 @@ def shells_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
 
     ``Kᵀ M_blob⁻¹ [K P]``: the (U, Ω)–(U, Ω) block R_VV in columns 0 … 6N − 1, the (U, Ω)–E∞ block R_VE after.
     """
-    n = pos.shape[0]
-    nb3 = 3 * SHELL_OFFSETS.shape[0]
-    m = blob_mobility(pos, walls, h)
-    rhs = np.zeros((nb3 * n, 11 * n))
-    for i in range(n):
-        for r in range(nb3):
-            for c in range(6):
-                rhs[nb3 * i + r, 6 * i + c] = _KP1[r, c]
-            for c in range(5):
-                rhs[nb3 * i + r, 6 * n + 5 * i + c] = _KP1[r, 6 + c]
-    return _gram_rows(m, rhs, 6 * n, nb3)
+    return _block_gram_rows(blob_mobility(pos, walls, h), _KP1, pos.shape[0])
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _gram_rows(m: np.ndarray, rhs: np.ndarray, rows: int, block: int) -> np.ndarray:
-    """The first ``rows`` rows of rhsᵀ m⁻¹ rhs, (rows, q), for SPD m (p, p) and rhs (p, q).
+def _block_gram_rows(m: np.ndarray, kp: np.ndarray, n: int) -> np.ndarray:
+    """The (U, Ω) rows (6n, 11n) of KPᵀ m⁻¹ KP for SPD m (nb, nb), KP block-diagonal with n copies of kp (b, 11).
 
-    Cholesky m = L Lᵀ, then Y = L⁻¹ rhs by block forward substitution (``block`` rows at a time, the
-    off-diagonal updates as matrix products), and the rows of YᵀY: half the work of an LU solve.
+    Columns as `shells_resistance`'s. Cholesky m = L Lᵀ and Y = L⁻¹ KP by right-looking block forward
+    substitution: bead c's columns of Y vanish above block row c, so block row b carries only the columns
+    of beads ≤ b, and the rows of YᵀY add up block row by block row. A third of the dense substitution.
     """
-    p = m.shape[0]
-    low = np.ascontiguousarray(np.linalg.cholesky(m))
-    y = rhs.copy()
-    for b0 in range(0, p, block):
-        b1 = min(b0 + block, p)
-        if b0 > 0:
-            y[b0:b1] -= np.ascontiguousarray(low[b0:b1, :b0]) @ y[:b0]
-        y[b0:b1] = np.linalg.solve(np.ascontiguousarray(low[b0:b1, b0:b1]), y[b0:b1])
-    return np.ascontiguousarray(y[:, :rows].T) @ y
+    b3 = kp.shape[0]
+    low = np.linalg.cholesky(m)
+    acc = np.zeros((n * b3, 11 * n))  # KP minus the updates so far, columns bead-major (11 per bead)
+    for c in range(n):
+        acc[c * b3 : (c + 1) * b3, 11 * c : 11 * c + 11] = kp
+    gram = np.zeros((6 * n, 11 * n))  # rows: bead-major (U, Ω); columns bead-major, 11 per bead
+    eye = np.eye(b3)
+    for b in range(n):
+        r0, r1, nc = b * b3, (b + 1) * b3, 11 * (b + 1)
+        yb = np.linalg.solve(np.ascontiguousarray(low[r0:r1, r0:r1]), eye) @ np.ascontiguousarray(acc[r0:r1, :nc])
+        if b < n - 1:
+            upd = np.ascontiguousarray(low[r1:, r0:r1]) @ yb
+            for r in range(upd.shape[0]):
+                for q in range(nc):
+                    acc[r1 + r, q] -= upd[r, q]
+        yuo = np.empty((b3, 6 * (b + 1)))
+        for c in range(b + 1):
+            yuo[:, 6 * c : 6 * c + 6] = yb[:, 11 * c : 11 * c + 6]
+        g = yuo.T @ yb
+        for r in range(6 * (b + 1)):
+            for q in range(nc):
+                gram[r, q] += g[r, q]
+    out = np.empty((6 * n, 11 * n))
+    for c in range(n):
+        for k in range(6):
+            out[:, 6 * c + k] = gram[:, 11 * c + k]
+        for k in range(5):
+            out[:, 6 * n + 5 * c + k] = gram[:, 11 * c + 6 + k]
+    return out
 
 
 @nb.njit(cache=True, error_model="numpy")

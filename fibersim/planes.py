@@ -56,6 +56,9 @@ Z_OUT = -1.0
 # budgets
 
 
+MAX_MAP_FLIPS = 1000  #: most flips a map run may ask for
+
+
 @dataclass(frozen=True)
 class Budget:
     """How much simulation the finder may spend on one (N, A, walls) cell."""
@@ -73,9 +76,22 @@ class Budget:
     mode_check: bool = True  #: no-wall runs to tell mode 1 from mode 2
     tumbling_points: int = 40  #: (z_f, 1/τ) pairs kept per cell
 
+    def __post_init__(self) -> None:
+        if not (isinstance(self.map_flips, int | np.integer) and 2 <= self.map_flips <= MAX_MAP_FLIPS):
+            raise ParameterError(
+                f"map_flips = {self.map_flips!r} is out of range; allowed: an integer 2 … {MAX_MAP_FLIPS} "
+                "(flips per map run; the first is a transient)"
+            )
+
     def scaled(self, **changes) -> Budget:
         """A copy with some fields changed."""
         return replace(self, **changes)
+
+    def with_map_flips(self, map_flips: int | None) -> Budget:
+        """This budget with ``map_flips`` flips per map run (None: unchanged); the name says so."""
+        if map_flips is None or map_flips == self.map_flips:
+            return self
+        return replace(self, name=f"{self.name}, map_flips {map_flips}", map_flips=map_flips)
 
 
 BUDGETS: dict[str, Budget] = {
@@ -204,7 +220,9 @@ class SyntheticMap:
     relative random jitter ``noise``, and the same jitter on κ_f, to mimic
     irregular tumbling), the first flip is at ``z0``. ``drift_no_walls`` is
     used for runs without walls (default: ``drift``). With ``out`` set, a run
-    whose z_f falls below it ends with event 'out'. Picklable, so it runs on
+    whose z_f falls below it ends with event 'out'. ``transient`` mimics a
+    straight start's shape transient: a fresh start's n-th flip moves by
+    ``transient·exp(−n/transient_flips)`` more. Picklable, so it runs on
     Dask workers too; ``calls`` counts the runs made in this process.
     """
 
@@ -215,8 +233,12 @@ class SyntheticMap:
         out: float | None = None,
         drift_no_walls: Callable[[float], float] | None = None,
         noise: float = 0.0,
+        transient: float = 0.0,
+        transient_flips: float = 5.0,
     ):
         self.drift = drift
+        self.transient = transient
+        self.transient_flips = transient_flips
         self.drift_no_walls = drift_no_walls
         self.tau = tau
         self.out = out
@@ -233,12 +255,14 @@ class SyntheticMap:
             z = float(spec.positions[:, 2].mean())
             z = z + drift(z)
         zs, event = [], "flips"
-        for _ in range(spec.n_flips):
+        for n in range(spec.n_flips):
             zs.append(z)
             if self.out is not None and z < self.out:
                 event = "out"
                 break
             z = z + drift(z)
+            if spec.positions is None:
+                z += self.transient * np.exp(-n / self.transient_flips)
         n = len(zs)
         jitter = 1.0 + self.noise * rng.uniform(-1, 1, size=(2, n))
         t_f = spec.time + np.cumsum(self.tau * jitter[0]) - 0.5 * self.tau

@@ -151,19 +151,22 @@ def translational_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray
                 for q in range(3):
                     m[3 * i + p, 3 * j + q] = blk[p, q]
                     m[3 * j + q, 3 * i + p] = blk[p, q]
-    if walls:
+    if walls:  # the walled mobility is symmetric (reciprocity): ΔM_ji = ΔM_ijᵀ, so each pair once
         for i in range(n):
-            for j in range(n):
+            blk[:, :] = 0.0
+            wall_self_correction(pos[i, 2], blk)
+            wall_self_correction(h - pos[i, 2], blk)
+            for p in range(3):
+                for q in range(3):
+                    m[3 * i + p, 3 * i + q] += blk[p, q]
+            xi_, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            for j in range(i + 1, n):
                 blk[:, :] = 0.0
-                if i == j:
-                    wall_self_correction(pos[i, 2], blk)
-                    wall_self_correction(h - pos[i, 2], blk)
-                else:
-                    xi_, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-                    xj, yj, zj = pos[j, 0], pos[j, 1], pos[j, 2]
-                    wall_pair_correction(xi_, yi, zi, xj, yj, zj, 1.0, blk)
-                    wall_pair_correction(xi_, yi, h - zi, xj, yj, h - zj, -1.0, blk)
+                xj, yj, zj = pos[j, 0], pos[j, 1], pos[j, 2]
+                wall_pair_correction(xi_, yi, zi, xj, yj, zj, 1.0, blk)
+                wall_pair_correction(xi_, yi, h - zi, xj, yj, h - zj, -1.0, blk)
                 for p in range(3):
                     for q in range(3):
                         m[3 * i + p, 3 * j + q] += blk[p, q]
+                        m[3 * j + q, 3 * i + p] += blk[p, q]
     return m

@@ -226,3 +226,27 @@ def test_kernels_match_the_symbolic_reference_blocks(r):
     np.testing.assert_allclose(us, m_us, atol=1e-13)
     np.testing.assert_allclose(us.T, m_ef, atol=1e-13)
     np.testing.assert_allclose(es, m_es, atol=1e-13)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_blake_pair_correction_is_reciprocal_so_each_pair_is_computed_once(seed):
+    """ΔM_ji = ΔM_ijᵀ for each wall (Lorentz reciprocity): what lets `translational_mobility` skip half the pairs."""
+    from fibersim.rpy import wall_pair_correction
+
+    rng = np.random.default_rng(seed)
+    h = 50.0
+    for _ in range(20):
+        ri, rj = rng.uniform([-8, -8, 0.6], [8, 8, 12.0], (2, 3))
+        for zi, zj, sign in [(ri[2], rj[2], 1.0), (h - ri[2], h - rj[2], -1.0)]:
+            ij, ji = np.zeros((3, 3)), np.zeros((3, 3))
+            wall_pair_correction(ri[0], ri[1], zi, rj[0], rj[1], zj, sign, ij)
+            wall_pair_correction(rj[0], rj[1], zj, ri[0], ri[1], zi, sign, ji)
+            np.testing.assert_allclose(ji, ij.T, rtol=1e-12, atol=1e-14 * np.abs(ij).max())
+    pos = rng.uniform([-8, -8, 0.6], [8, 8, 12.0], (6, 3))
+    m = translational_mobility(pos, True, h)
+    blk = np.zeros((3, 3))
+    wall_pair_correction(pos[4, 0], pos[4, 1], pos[4, 2], pos[1, 0], pos[1, 1], pos[1, 2], 1.0, blk)
+    wall_pair_correction(pos[4, 0], pos[4, 1], h - pos[4, 2], pos[1, 0], pos[1, 1], h - pos[1, 2], -1.0, blk)
+    free = np.zeros((3, 3))
+    rpy_pair(*(pos[4] - pos[1]), free)
+    np.testing.assert_allclose(m[12:15, 3:6], free + blk, rtol=1e-12)  # the lower triangle from the upper's transpose

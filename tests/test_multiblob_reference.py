@@ -203,3 +203,24 @@ def test_the_free_pair_schur_route_is_the_full_pair_solve(rvec):
     two = np.array([[0.0, 0.0, 0.0], rvec])
     ref = mbl.shells_resistance(two, False, 1.0)
     np.testing.assert_allclose(mbl.free_pair_shells_resistance(two[1]), ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("n, walls", [(1, True), (3, False), (10, True)])
+def test_the_block_substitution_is_the_dense_shells_resistance(n, walls):
+    """`shells_resistance` (block-sparse Cholesky substitution) = Kᵀ M_blob⁻¹ [K P] from a dense solve."""
+    from fibersim import multiblob as mbl
+
+    rng = np.random.default_rng(n)
+    pos = np.zeros((n, 3))
+    pos[:, 0] = 1.01 * np.arange(n)
+    pos[:, 2] = 6.0 + 0.3 * np.sin(np.arange(n))
+    pos += rng.normal(scale=0.02, size=pos.shape)
+    m = mbl.blob_mobility(pos, walls, 50.0)
+    kp = mbl._KP1
+    b = kp.shape[0]
+    rhs = np.zeros((b * n, 11 * n))
+    for i in range(n):
+        rhs[b * i : b * i + b, 6 * i : 6 * i + 6] = kp[:, :6]
+        rhs[b * i : b * i + b, 6 * n + 5 * i : 6 * n + 5 * i + 5] = kp[:, 6:]
+    ref = (rhs.T @ sla.cho_solve(sla.cho_factor(m), rhs))[: 6 * n]
+    np.testing.assert_allclose(mbl.shells_resistance(pos, walls, 50.0), ref, rtol=0, atol=1e-12 * np.abs(ref).max())

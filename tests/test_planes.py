@@ -21,6 +21,7 @@ from fibersim.planes import (
     estimate_thresholds,
     execute_run,
     find_zeros,
+    get_budget,
     irregularity,
 )
 from fibersim.tables import (
@@ -301,3 +302,47 @@ def test_zc_bad_map_range_exit_2(capsys):
     assert main(["zc", "--N", "10", "--A", "0.2", "--map-range", "12", "8", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and "map_range" in err and "≤ lo < hi ≤" in err
+
+
+def _steep_band(z):
+    """Stable planes at 9.4 and 10.4, separatrices at 9.9 and 11.0 (and 22), the drift ±0.03 between them."""
+    return -0.03 * np.tanh(2.0 * (z - 9.4) * (z - 9.9) * (z - 10.4) * (z - 11.0) * (z - 22.0))
+
+
+def test_longer_map_runs_see_past_a_start_transient_that_hides_close_planes():
+    runner = SyntheticMap(_steep_band, transient=0.04)  # each fresh start first climbs, as a straight fiber does
+    short = accumulation_planes(10, 0.05, budget="standard", runner=runner, map_range=(8.5, 12.0))
+    assert short.planes == []  # 6-flip maps measure mostly the transient: the drift looks positive throughout
+    long = get_budget("standard").with_map_flips(24)
+    assert long.map_flips == 24 and long.name == "standard, map_flips 24" and long.n_grid == 7
+    res = accumulation_planes(10, 0.05, budget=long, runner=runner, map_range=(8.5, 12.0))
+    assert [p.stability for p in res.planes] == ["stable", "unstable", "stable", "unstable"]
+    assert [p.z_c for p in res.stable] == [pytest.approx(9.4, abs=0.05), pytest.approx(10.4, abs=0.05)]
+    assert res.to_dict()["budget_fields"]["map_flips"] == 24
+
+
+@pytest.mark.parametrize("bad", [1, 0, 1001, 2.5])
+def test_map_flips_out_of_range_is_a_parameter_error(bad):
+    with pytest.raises(ParameterError, match="map_flips"):
+        get_budget("standard").with_map_flips(bad)
+
+
+def test_zc_map_flips_reaches_the_finder_and_a_bad_one_exits_2(capsys, monkeypatch):
+    import fibersim.planes as planes
+
+    seen = {}
+
+    def fake(N, A, budget, **kw):
+        seen["budget"] = budget
+        return accumulation_planes(N, A, budget=budget, runner=SyntheticMap(two_planes), **kw)
+
+    monkeypatch.setattr(planes, "accumulation_planes", fake)
+    assert main(["zc", "--N", "10", "--A", "0.2", "--budget", "quick", "--map-flips", "9", "--quiet"]) == 0
+    assert seen["budget"].map_flips == 9 and seen["budget"].name == "quick, map_flips 9"
+    capsys.readouterr()
+    assert main(["zc", "--N", "10", "--A", "0.2", "--map-flips", "1", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and "map_flips" in err and "2 … 1000" in err
+    with pytest.raises(SystemExit) as exc:  # argparse's own exit, still one line and status 2
+        main(["zc", "--N", "10", "--A", "0.2", "--map-flips", "many", "--quiet"])
+    assert exc.value.code == 2 and "map_flips = 'many' is not an integer" in capsys.readouterr().err
