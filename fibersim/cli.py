@@ -141,7 +141,7 @@ def _cmd_zc(args: argparse.Namespace) -> int:
     band = "" if result.map_range is None else f", map runs from z = {result.map_range[0]:g} … {result.map_range[1]:g}"
     print(f"N = {model.N}, A = {model.A:g}, {where}, {model.hydrodynamics}{band}: {result.message}")
     for p in sorted(result.planes, key=lambda p: -p.z_c):
-        mode = "" if p.mode is None else f"mode {p.mode}"
+        mode = "" if p.mode is None else f"mode {p.mode}" + (f", period {p.period} flips" if p.period > 1 else "")
         extra = f"  Γ = {p.gamma:.1f}  {mode}" if p.stability == "stable" else ""
         print(f"  {p.stability:>8}  z_c = {p.z_c:.3f} ± {p.error:.3f}{extra}" + (f"  ({p.note})" if p.note else ""))
     print(f"{len(result.runs)} runs, {result.sim_time:.0f} t0 simulated in {result.wall_s:.1f} s")

@@ -47,6 +47,10 @@ IRREGULARITY_THRESHOLD = 0.05
 IRREGULARITY_DZ = 0.02
 #: κ_f fluctuations are relative to max(mean κ_f, this) (1/d): nearly straight fibers have κ_f → 0
 KAPPA_FLOOR = 0.05
+#: tumbling that repeats after p = 2 … MAX_PERIOD flips is periodic, not irregular, when the lag-p
+#: differences of both τ and κ_f are below PERIOD_TOL of what uncorrelated flips give (√2 × their spread)
+MAX_PERIOD = 6
+PERIOD_TOL = 0.1
 
 #: a no-wall run whose z_f falls below this has left the channel range ("out")
 Z_OUT = -1.0
@@ -222,7 +226,8 @@ class SyntheticMap:
     used for runs without walls (default: ``drift``). With ``out`` set, a run
     whose z_f falls below it ends with event 'out'. ``transient`` mimics a
     straight start's shape transient: a fresh start's n-th flip moves by
-    ``transient·exp(−n/transient_flips)`` more. Picklable, so it runs on
+    ``transient·exp(−n/transient_flips)`` more. ``cycle`` (factors c_0 … c_p−1)
+    scales τ and κ_f of flip n by c_(n mod p): a period-p orbit. Picklable, so it runs on
     Dask workers too; ``calls`` counts the runs made in this process.
     """
 
@@ -235,7 +240,9 @@ class SyntheticMap:
         noise: float = 0.0,
         transient: float = 0.0,
         transient_flips: float = 5.0,
+        cycle: Sequence[float] | None = None,
     ):
+        self.cycle = None if cycle is None else tuple(float(c) for c in cycle)
         self.drift = drift
         self.transient = transient
         self.transient_flips = transient_flips
@@ -265,6 +272,9 @@ class SyntheticMap:
                 z += self.transient * np.exp(-n / self.transient_flips)
         n = len(zs)
         jitter = 1.0 + self.noise * rng.uniform(-1, 1, size=(2, n))
+        if self.cycle is not None:  # flip numbers continue across segments (one flip per tau)
+            first = int(round(spec.time / self.tau))
+            jitter *= np.array([self.cycle[(first + i) % len(self.cycle)] for i in range(n)])
         t_f = spec.time + np.cumsum(self.tau * jitter[0]) - 0.5 * self.tau
         pos = np.zeros((spec.N, 3))
         pos[:, 2] = zs[-1]
@@ -403,7 +413,39 @@ def irregularity(t_f: np.ndarray, z_f: np.ndarray, kappa_f: np.ndarray, last: in
         out["dz_scatter"] = 0.0 if len(dz) >= 4 else float("nan")
     parts = [out["cv_tau"], out["cv_kappa"], out["dz_scatter"] * IRREGULARITY_THRESHOLD / IRREGULARITY_DZ]
     out["index"] = float(np.nanmax(parts))
+    out["period"] = 1
+    if out["index"] > IRREGULARITY_THRESHOLD:
+        period = tumbling_period(tau, kappa_f)
+        if period > 1:  # a periodic orbit: its fluctuations are those from one period to the next
+            out["period"] = period
+            lag = [np.std(y[period:] - y[:-period]) / np.sqrt(2) for y in (tau, kappa_f, z_f)]
+            out["cv_tau"] = float(lag[0] / tau.mean())
+            out["cv_kappa"] = float(lag[1] / max(abs(kappa_f.mean()), KAPPA_FLOOR))
+            out["dz_scatter"] = float(lag[2])
+            parts = [out["cv_tau"], out["cv_kappa"], out["dz_scatter"] * IRREGULARITY_THRESHOLD / IRREGULARITY_DZ]
+            out["index"] = float(np.nanmax(parts))
     return out
+
+
+def tumbling_period(tau: np.ndarray, kappa_f: np.ndarray) -> int:
+    """The number of flips p (2 … `MAX_PERIOD`) after which τ and κ_f repeat (`PERIOD_TOL`), else 1.
+
+    Lag-p differences of uncorrelated flips spread √2 × as much as the flips themselves; a periodic
+    orbit's vanish. At least three periods (and four lag differences) are needed to call one.
+    """
+    tau, kappa_f = np.asarray(tau, dtype=float), np.asarray(kappa_f, dtype=float)
+    n = min(len(tau), len(kappa_f))
+    tau, kappa_f = tau[-n:], kappa_f[-n:]
+    spread = [np.std(y) for y in (tau, kappa_f)]
+    if n < 6 or min(spread) <= 0:
+        return 1
+    for p in range(2, MAX_PERIOD + 1):
+        if n < max(3 * p, p + 4):
+            break
+        ratios = [np.std(y[p:] - y[:-p]) / (np.sqrt(2) * s) for y, s in zip((tau, kappa_f), spread, strict=True)]
+        if max(ratios) < PERIOD_TOL:
+            return p
+    return 1
 
 
 def oscillation_amplitude(z: np.ndarray, last: int = 10) -> float:
@@ -434,6 +476,7 @@ class Plane:
     z_fit: float = float("nan")  #: zero of a linear fit of the drift over both sides' last flips
     no_wall_match: bool | None = None
     irregularity_parts: dict = field(default_factory=dict)  #: cv_tau, cv_kappa, dz_scatter of the more irregular side
+    period: int = 1  #: flips after which the tumbling repeats (`tumbling_period`; 1: every flip alike or irregular)
     runs: list = field(default_factory=list)
     note: str = ""
 
@@ -807,7 +850,8 @@ def _finish_plane(plane: Plane, a: Chain, c: Chain, b: Budget, h: float, A: floa
     if irr:
         worst = max(irr, key=lambda x: x["index"])
         plane.irregularity = float(worst["index"])
-        plane.irregularity_parts = {k: round(v, 6) for k, v in worst.items() if k != "index"}
+        plane.period = int(worst["period"])
+        plane.irregularity_parts = {k: round(v, 6) for k, v in worst.items() if k not in ("index", "period")}
     if a.last.event not in ("flips", "t_max") or c.last.event not in ("flips", "t_max"):
         plane.note = (plane.note + "; " if plane.note else "") + f"confirmation ended: {a.last.event}/{c.last.event}"
         plane.converged = False

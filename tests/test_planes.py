@@ -23,6 +23,7 @@ from fibersim.planes import (
     find_zeros,
     get_budget,
     irregularity,
+    tumbling_period,
 )
 from fibersim.tables import (
     COLUMNS,
@@ -115,6 +116,37 @@ def test_irregularity_index():
     # a fast but regular approach to the plane (geometric in the flip number) is not irregular either
     fast = irregularity(1000.0 * n, 15.0 - 1.5 * 0.6**n, np.full(14, 0.01))
     assert fast["index"] < IRREGULARITY_THRESHOLD
+
+
+# τ and κ_f of the period-4 orbit an `sd` run settles into at A = 0.05 from z0 = 9 (z_f ≈ 9.39)
+_TAU4, _KAPPA4 = np.array([644.0, 418.0, 635.0, 669.0]), np.array([0.716, 0.418, 0.427, 0.433])
+
+
+def test_a_periodic_orbit_is_regular_and_reports_its_period():
+    rng = np.random.default_rng(3)
+    n = np.arange(13)
+    wobble = lambda: 1 + 1e-3 * rng.uniform(-1, 1, 13)  # noqa: E731
+    t = np.concatenate([[0.0], np.cumsum(np.resize(_TAU4, 12) * wobble()[:12])])
+    four = irregularity(t, 9.39 + 0.001 * n[:12], np.resize(_KAPPA4, 12) * wobble()[:12])
+    assert four["period"] == 4 and four["index"] < IRREGULARITY_THRESHOLD
+    two = irregularity(np.cumsum(np.resize([700.0, 450.0], 13)), np.full(12, 9.0), np.resize([0.7, 0.4], 12))
+    assert two["period"] == 2 and two["index"] < 1e-9
+    # the irregular attractor above it alternates too, but loosely: lag-2 differences are ~0.4 of random ones
+    alt = np.resize([1.0, 0.72], 13) * (1 + 0.1 * rng.uniform(-1, 1, 13))
+    loose = irregularity(np.cumsum(670.0 * alt), 10.37 + 0.1 * rng.normal(size=12), 0.6 * alt[:12])
+    assert loose["period"] == 1 and loose["index"] > IRREGULARITY_THRESHOLD
+    # three periods are needed: 8 flips of a period-4 pattern are not called periodic
+    assert tumbling_period(np.resize(_TAU4, 8), np.resize(_KAPPA4, 8)) == 1
+    assert tumbling_period(np.resize(_TAU4, 12), np.resize(_KAPPA4, 12)) == 4
+
+
+def test_the_finder_calls_a_period_4_plane_regular_and_a_noisy_one_irregular():
+    drift = lambda z: -0.03 * (z - 12.0)  # noqa: E731
+    (p,) = accumulation_planes(10, 0.05, runner=SyntheticMap(drift, cycle=_TAU4 / _TAU4.mean())).stable
+    assert p.period == 4 and p.irregularity < IRREGULARITY_THRESHOLD and p.mode in (1, 2)
+    assert type(p).__name__ == "Plane" and p.to_dict()["period"] == 4
+    (q,) = accumulation_planes(10, 0.05, runner=SyntheticMap(drift, cycle=_TAU4 / _TAU4.mean(), noise=0.3)).stable
+    assert q.period == 1 and q.mode == 3
 
 
 def test_bad_budget_and_level_are_parameter_errors():
