@@ -227,7 +227,8 @@ class SyntheticMap:
     whose z_f falls below it ends with event 'out'. ``transient`` mimics a
     straight start's shape transient: a fresh start's n-th flip moves by
     ``transient·exp(−n/transient_flips)`` more. ``cycle`` (factors c_0 … c_p−1)
-    scales τ and κ_f of flip n by c_(n mod p): a period-p orbit. Picklable, so it runs on
+    scales τ and κ_f of flip n by c_(n mod p), and ``z_cycle`` adds its entry
+    n mod p to the z_f reported: a period-p orbit. Picklable, so it runs on
     Dask workers too; ``calls`` counts the runs made in this process.
     """
 
@@ -241,8 +242,10 @@ class SyntheticMap:
         transient: float = 0.0,
         transient_flips: float = 5.0,
         cycle: Sequence[float] | None = None,
+        z_cycle: Sequence[float] | None = None,
     ):
         self.cycle = None if cycle is None else tuple(float(c) for c in cycle)
+        self.z_cycle = None if z_cycle is None else tuple(float(c) for c in z_cycle)
         self.drift = drift
         self.transient = transient
         self.transient_flips = transient_flips
@@ -272,14 +275,17 @@ class SyntheticMap:
                 z += self.transient * np.exp(-n / self.transient_flips)
         n = len(zs)
         jitter = 1.0 + self.noise * rng.uniform(-1, 1, size=(2, n))
-        if self.cycle is not None:  # flip numbers continue across segments (one flip per tau)
-            first = int(round(spec.time / self.tau))
+        first = int(round(spec.time / self.tau))  # flip numbers continue across segments (one flip per tau)
+        if self.cycle is not None:
             jitter *= np.array([self.cycle[(first + i) % len(self.cycle)] for i in range(n)])
+        z_f = np.array(zs)
+        if self.z_cycle is not None:
+            z_f += [self.z_cycle[(first + i) % len(self.z_cycle)] for i in range(n)]
         t_f = spec.time + np.cumsum(self.tau * jitter[0]) - 0.5 * self.tau
         pos = np.zeros((spec.N, 3))
         pos[:, 2] = zs[-1]
         return RunResult(
-            spec, t_f, np.array(zs), 0.5 * jitter[1], event, float(t_f[-1] + 0.5 * self.tau) if n else spec.time,
+            spec, t_f, z_f, 0.5 * jitter[1], event, float(t_f[-1] + 0.5 * self.tau) if n else spec.time,
             None if event == "out" else pos, 0.0,
         )  # fmt: skip
 
@@ -388,6 +394,7 @@ def find_zeros(z: Sequence[float], d: Sequence[float], merge: float = 0.0) -> li
 def irregularity(t_f: np.ndarray, z_f: np.ndarray, kappa_f: np.ndarray, last: int = 12) -> dict:
     """Flip-to-flip fluctuations over the last flips: CV of τ and κ_f (detrended), scatter of Δz_f about D(z_f)."""
     out = {"cv_tau": float("nan"), "cv_kappa": float("nan"), "dz_scatter": float("nan"), "index": float("nan")}
+    out["period"] = 1
     if len(t_f) < 5:
         return out
     t_f, z_f, kappa_f = t_f[-last - 1 :], z_f[-last:], kappa_f[-last:]
@@ -413,7 +420,6 @@ def irregularity(t_f: np.ndarray, z_f: np.ndarray, kappa_f: np.ndarray, last: in
         out["dz_scatter"] = 0.0 if len(dz) >= 4 else float("nan")
     parts = [out["cv_tau"], out["cv_kappa"], out["dz_scatter"] * IRREGULARITY_THRESHOLD / IRREGULARITY_DZ]
     out["index"] = float(np.nanmax(parts))
-    out["period"] = 1
     if out["index"] > IRREGULARITY_THRESHOLD:
         period = tumbling_period(tau, kappa_f)
         if period > 1:  # a periodic orbit: its fluctuations are those from one period to the next
@@ -809,17 +815,24 @@ def _unique_segments(chains: list[Chain]) -> list[RunResult]:
     return out
 
 
+def _side_end(ch: Chain) -> float | None:
+    """A confirmation side's present height: its last z_f, or over a periodic orbit's last period the mean."""
+    z = ch.series("z_f")
+    if len(z) == 0:
+        return None
+    period = irregularity(ch.series("t_f"), z, ch.series("kappa_f"))["period"]
+    return float(z[-period:].mean())
+
+
 def _gap(a: Chain, c: Chain) -> float:
-    za, zc = a.series("z_f"), c.series("z_f")
-    if len(za) == 0 or len(zc) == 0:
-        return math.inf
-    return abs(float(zc[-1] - za[-1]))
+    ends = [_side_end(ch) for ch in (a, c)]
+    return math.inf if None in ends else abs(ends[1] - ends[0])
 
 
 def _finish_plane(plane: Plane, a: Chain, c: Chain, b: Budget, h: float, A: float) -> None:
     za, zc = a.series("z_f"), c.series("z_f")
     plane.runs += [a.id, c.id]
-    ends = [z[-1] for z in (za, zc) if len(z)]
+    ends = [e for e in (_side_end(a), _side_end(c)) if e is not None]
     if not ends:
         plane.note = "confirmation runs produced no flips"
         return

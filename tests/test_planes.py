@@ -149,6 +149,16 @@ def test_the_finder_calls_a_period_4_plane_regular_and_a_noisy_one_irregular():
     assert q.period == 1 and q.mode == 3
 
 
+def test_a_periodic_planes_sides_are_their_last_periods_mean():
+    """Over a period-4 orbit z_f takes four values; z_c averages the last period, not the phase a side ends in."""
+    offsets = np.array([-0.033, -0.023, -0.031, 0.086])  # the sd orbit's z_f about its mean 9.389
+    runner = SyntheticMap(lambda z: -0.3 * (z - 12.0), cycle=_TAU4 / _TAU4.mean(), z_cycle=offsets)
+    (p,) = accumulation_planes(10, 0.05, runner=runner).stable
+    assert p.period == 4
+    assert p.z_c == pytest.approx(12.0 + offsets.mean(), abs=0.005)
+    assert min(abs(p.z_c - 12.0 - offsets)) > 0.02  # not where any one flip of the orbit lies
+
+
 def test_bad_budget_and_level_are_parameter_errors():
     with pytest.raises(ParameterError, match="budget"):
         accumulation_planes(10, 0.2, budget="huge")
