@@ -755,7 +755,7 @@ def plane_finder(
         for _ in range(b.max_rounds - 1):
             batch = []
             for _plane, a, c in confirm:
-                if _gap(a, c) / 2 <= b.tol:
+                if _settled(a, c, b):
                     continue
                 batch += [cont(ch, b.round_flips) for ch in (a, c) if ch.last.alive]
             if not batch:
@@ -815,18 +815,41 @@ def _unique_segments(chains: list[Chain]) -> list[RunResult]:
     return out
 
 
-def _side_end(ch: Chain) -> float | None:
-    """A confirmation side's present height: its last z_f, or over a periodic orbit's last period the mean."""
-    z = ch.series("z_f")
+def _side_end(ch: Chain, drop: int = 0) -> float | None:
+    """A side's height ``drop`` flips before its last: that z_f, or for a periodic orbit its last period's mean."""
+    t, z, kappa = (ch.series(name) for name in ("t_f", "z_f", "kappa_f"))
+    if drop:
+        t, z, kappa = t[:-drop], z[:-drop], kappa[:-drop]
     if len(z) == 0:
         return None
-    period = irregularity(ch.series("t_f"), z, ch.series("kappa_f"))["period"]
+    period = irregularity(t, z, kappa)["period"]
     return float(z[-period:].mean())
 
 
 def _gap(a: Chain, c: Chain) -> float:
     ends = [_side_end(ch) for ch in (a, c)]
     return math.inf if None in ends else abs(ends[1] - ends[0])
+
+
+def _settled(a: Chain, c: Chain, b: Budget) -> bool:
+    """Both sides within ``tol`` of each other, neither (unless irregular) having moved away from the other by more
+    than tol/2 in its last round: two sides drifting the same way can pass close by each other off the plane."""
+    if _gap(a, c) / 2 > b.tol:
+        return False
+    lower, upper = sorted((a, c), key=_side_end)
+    for ch, away in ((lower, -1.0), (upper, 1.0)):
+        if len(ch.series("z_f")) <= b.round_flips or _irregular(ch):
+            continue
+        before = _side_end(ch, drop=b.round_flips)
+        if before is not None and away * (_side_end(ch) - before) > b.tol / 2:
+            return False
+    return True
+
+
+def _irregular(ch: Chain) -> bool:
+    """Whether a side tumbles irregularly: its `irregularity` index above `IRREGULARITY_THRESHOLD`."""
+    index = irregularity(ch.series("t_f"), ch.series("z_f"), ch.series("kappa_f"))["index"]
+    return bool(index > IRREGULARITY_THRESHOLD)
 
 
 def _finish_plane(plane: Plane, a: Chain, c: Chain, b: Budget, h: float, A: float) -> None:
@@ -845,7 +868,7 @@ def _finish_plane(plane: Plane, a: Chain, c: Chain, b: Budget, h: float, A: floa
         plane.note = "confirmed from one side only"
     amp = max(oscillation_amplitude(za), oscillation_amplitude(zc))
     plane.error = float(max(half_gap, amp))
-    plane.converged = bool(half_gap <= b.tol)
+    plane.converged = _settled(a, c, b)
     plane.gamma = (h / 2 - plane.z_c) / A
     # zero of a linear fit of drift vs z over the last flips of both sides
     zz, dd = [], []

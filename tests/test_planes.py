@@ -159,6 +159,17 @@ def test_a_periodic_planes_sides_are_their_last_periods_mean():
     assert min(abs(p.z_c - 12.0 - offsets)) > 0.02  # not where any one flip of the orbit lies
 
 
+def test_two_sides_drifting_the_same_way_are_not_converged_where_they_pass():
+    """Both bracket ends above a weakly attracting plane (each start first climbs): their closeness is no verdict."""
+    runner = SyntheticMap(lambda z: -0.01 * np.tanh((z - 12.0) / 0.3), transient=0.02, transient_flips=3)
+    res = accumulation_planes(10, 0.05, runner=runner, map_range=(10.5, 13.5))
+    (p,) = res.stable
+    sides = [r for r in res.runs if r["purpose"] == "confirm"]
+    assert all(r["z0"] > 12.0 for r in sides)  # the case: both sides come down from above
+    assert abs(p.z_c - 12.0) < 0.1  # confirmation went on past where the sides first came close (12.30)
+    assert not (p.converged and abs(p.z_c - 12.0) > p.error)
+
+
 def test_bad_budget_and_level_are_parameter_errors():
     with pytest.raises(ParameterError, match="budget"):
         accumulation_planes(10, 0.2, budget="huge")
