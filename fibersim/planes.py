@@ -14,11 +14,12 @@ Method
 3. **Confirmation.** Each stable plane is approached from both sides by
    continuing the runs at the two ends of its bracket, in rounds, until the
    increasing and the decreasing ``z_f`` curves are closer than the budget's
-   tolerance. As in the paper, ``z_c`` is the midpoint of the two curves at
-   the last flip and the error bar is the larger of half their distance and
-   the oscillation amplitude of ``z_f``.
+   tolerance and neither (regular) side moves away from the other. As in the
+   paper, ``z_c`` is the midpoint of the two curves at the last flip (over a
+   periodic orbit, of each side's last-period mean) and the error bar is the
+   larger of half their distance and the oscillation amplitude of ``z_f``.
 4. **Mode** (model.md §5): 3 if the tumbling is irregular (irregularity index
-   above `IRREGULARITY_THRESHOLD`), else 1 if with walls there is no matching
+   above `IRREGULARITY_THRESHOLD`; a periodic orbit is regular), else 1 if with walls there is no matching
    plane without walls (checked by two short no-wall runs at ``z_c ± w``),
    else 2.
 
@@ -392,7 +393,11 @@ def find_zeros(z: Sequence[float], d: Sequence[float], merge: float = 0.0) -> li
 
 
 def irregularity(t_f: np.ndarray, z_f: np.ndarray, kappa_f: np.ndarray, last: int = 12) -> dict:
-    """Flip-to-flip fluctuations over the last flips: CV of τ and κ_f (detrended), scatter of Δz_f about D(z_f)."""
+    """Flip-to-flip fluctuations over the last flips: CV of τ and κ_f (detrended), scatter of Δz_f about D(z_f).
+
+    ``period`` > 1 marks a periodic orbit (`tumbling_period`); its parts and index are then the fluctuations
+    from one period to the next.
+    """
     out = {"cv_tau": float("nan"), "cv_kappa": float("nan"), "dz_scatter": float("nan"), "index": float("nan")}
     out["period"] = 1
     if len(t_f) < 5:
