@@ -352,8 +352,10 @@ def drift(args) -> None:
     fl = [f for f in ref.flips if f.time > start.time + 1.0][: args.flips]
     res["sd"] = {"t_f": [f.time for f in fl], "z_f": [f.z_f for f in fl]}
     print(f"  sd (stepper): z_f {[round(f.z_f, 6) for f in fl]}")
+    # default: 1.5 × the sd run's time to the same flip (near the centreline a flip takes ~4000 t0; a fixed
+    # 3000 per flip once ended a 69-minute 162-blob run at A = 0.05, z0 = 22.24 short of its flip)
+    t_max = args.t_max or 1.5 * (fl[-1].time - start.time)
     for name, resist in runs:
-        t_max = args.t_max or 3000.0 * args.flips
         r = radau_flips(start.positions, start.time, model, resist, args.flips, t_max, args.rtol)
         res[name] = r
         print(f"  {name}: z_f {[round(z, 6) for z in r['z_f']]}  ({r['nfev']} evaluations, {r['wall_s']:.0f} s)")
@@ -453,7 +455,9 @@ def main() -> None:
     p.add_argument("--triplets", type=int, nargs="*", default=[], help="shells for sd + consecutive windows only")
     p.add_argument("--width", type=int, default=3, help="beads per window for --triplets (3: triplets)")
     p.add_argument("--flips-before", type=int, default=30)
-    p.add_argument("--t-max", type=float, default=0.0, help="t0 of MB-SD at most (default 3000 per flip)")
+    p.add_argument(
+        "--t-max", type=float, default=0.0, help="t0 of MB-SD at most (default 1.5 × sd's time to the flips)"
+    )
     p.add_argument("--rtol", type=float, default=1e-8, help="Radau's rtol = atol")
     p.add_argument("--check", action="store_true", help="also integrate sd itself with Radau (the baseline)")
     p.add_argument("--out", default="")
