@@ -47,6 +47,14 @@ def number(name: str, integer: bool = False):
     return convert
 
 
+def add_map_flips_argument(p: argparse.ArgumentParser) -> None:
+    """``--map-flips N`` of the plane finder (`zc`, `table`)."""
+    p.add_argument(
+        "--map-flips", type=number("map_flips", integer=True), default=None, metavar="N",
+        help="flips per map run (default: the budget's, 6 standard); longer maps see past a start's transient",
+    )  # fmt: skip
+
+
 def add_model_arguments(p: argparse.ArgumentParser, with_z0: bool = True) -> None:
     """Options shared by the subcommands that build a `FiberModel`."""
     p.add_argument("--N", type=number("N", integer=True), default=10, help="number of beads (default 10)")
@@ -149,6 +157,7 @@ def _cmd_zc(args: argparse.Namespace) -> int:
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
+    from .planes import get_budget
     from .sweeps import make_cells, run_table
     from .tables import paper_layout, read_csv, to_markdown
 
@@ -160,9 +169,8 @@ def _cmd_table(args: argparse.Namespace) -> int:
         raise ParameterError(f"--workers {args.workers} must be at least 1")
     scheduler = "sync" if args.workers == 1 and not args.scheduler else args.scheduler
     kw = dict(h=args.h, k=args.k, l0=args.l0, rtol=args.rtol, atol=args.atol)
-    run_table(
-        cells, args.out, budget=args.budget, scheduler=scheduler, workers=args.workers, progress=not args.quiet, **kw
-    )
+    budget = get_budget(args.budget).with_map_flips(args.map_flips)
+    run_table(cells, args.out, budget=budget, scheduler=scheduler, workers=args.workers, progress=not args.quiet, **kw)
     df = read_csv(args.out)
     for w in walls:
         print(f"\nz_c {'with' if w else 'without'} walls ({args.hydro}):\n")
@@ -202,10 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--map-range", nargs=2, type=number("map_range"), default=None, metavar=("LO", "HI"),
         help="start the map runs between these heights only (resolves planes closer than the full map's spacing)",
     )  # fmt: skip
-    p.add_argument(
-        "--map-flips", type=number("map_flips", integer=True), default=None, metavar="N",
-        help="flips per map run (default: the budget's, 6 standard); longer maps see past a start's transient",
-    )  # fmt: skip
+    add_map_flips_argument(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_zc)
@@ -229,6 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", required=True, help="CSV file of the table (cell files go to OUT.cells/); resumes if present"
     )
     p.add_argument("--budget", default="standard", choices=["quick", "standard", "full"], help="per-cell budget")
+    add_map_flips_argument(p)
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
     p.add_argument(
         "--workers",

@@ -172,6 +172,7 @@ def test_make_cells_validation():
         (["--N", "1", "--A", "0.2"], "N = 1"),
         (["--N", "10", "--A", "0.2", "--workers", "0"], "--workers"),
         (["--N", "10", "--A", "0.2", "--hydro", "lbm"], "hydro"),
+        (["--N", "10", "--A", "0.2", "--map-flips", "1"], "map_flips"),
     ],
 )
 def test_bad_table_arguments_exit_2(tmp_path, capsys, argv, word):
@@ -209,3 +210,7 @@ def test_table_cli_resumes_and_prints_layout(tmp_path, capsys):
     assert main([*args, "--budget", "standard"]) == 2
     err = capsys.readouterr().err
     assert "budget = quick" in err and "standard" in err and "another --out" in err and "Traceback" not in err
+    # so is one with longer map runs: the budget's map_flips is part of what a cell depends on
+    assert main([*args, "--budget", "quick", "--map-flips", "12"]) == 2
+    err = capsys.readouterr().err
+    assert "map_flips 12" in err and "another --out" in err
