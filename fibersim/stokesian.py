@@ -193,16 +193,14 @@ def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             if w == 0.0:
                 continue
             lub._scalars_exact(xi, lub._RAW_T, lub._REM_T, lub._GTAB, lub._PAR, lub._C0, lub._IDX, f)
-            if pff.HAVE_TABLE and pff.R_MIN <= r <= pff.R_MAX:
-                # R_2B,∞ from its 22 scalars: the pair matrix is linear in them, so one matrix of the difference
+            tabled = pff.HAVE_TABLE and pff.R_MIN <= r <= pff.R_MAX
+            if tabled:  # R_2B,∞ from its 22 scalars: the pair matrix is linear in them, so one matrix of the difference
                 pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f_far)
                 for k in range(22):
                     f[k] -= f_far[k]
-                lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
-                lub.add_pair_block(res, r2, i, j, w)
-            else:  # overlapping pair: the exact matrix, minus the inverse of its grand mobility
-                lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
-                lub.add_pair_block(res, r2, i, j, w)
+            lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
+            lub.add_pair_block(res, r2, i, j, w)
+            if not tabled:  # overlapping pair: the exact matrix, minus the inverse of its grand mobility
                 pair_far_field_resistance(rv, r2)
                 lub.add_pair_block(res, r2, i, j, -w)
     if walls:
