@@ -423,8 +423,7 @@ def irregularity(t_f: np.ndarray, z_f: np.ndarray, kappa_f: np.ndarray, last: in
         out["dz_scatter"] = float((dz - np.polyval(np.polyfit(x, dz, deg), x)).std())
     else:
         out["dz_scatter"] = 0.0 if len(dz) >= 4 else float("nan")
-    parts = [out["cv_tau"], out["cv_kappa"], out["dz_scatter"] * IRREGULARITY_THRESHOLD / IRREGULARITY_DZ]
-    out["index"] = float(np.nanmax(parts))
+    out["index"] = _index(out)
     if out["index"] > IRREGULARITY_THRESHOLD:
         period = tumbling_period(tau, kappa_f)
         if period > 1:  # a periodic orbit: its fluctuations are those from one period to the next
@@ -433,9 +432,15 @@ def irregularity(t_f: np.ndarray, z_f: np.ndarray, kappa_f: np.ndarray, last: in
             out["cv_tau"] = float(lag[0] / tau.mean())
             out["cv_kappa"] = float(lag[1] / max(abs(kappa_f.mean()), KAPPA_FLOOR))
             out["dz_scatter"] = float(lag[2])
-            parts = [out["cv_tau"], out["cv_kappa"], out["dz_scatter"] * IRREGULARITY_THRESHOLD / IRREGULARITY_DZ]
-            out["index"] = float(np.nanmax(parts))
+            out["index"] = _index(out)
     return out
+
+
+def _index(parts: dict) -> float:
+    """The irregularity index: the largest of CV(τ), CV(κ_f) and the Δz_f scatter scaled to count like a CV."""
+    return float(
+        np.nanmax([parts["cv_tau"], parts["cv_kappa"], parts["dz_scatter"] * IRREGULARITY_THRESHOLD / IRREGULARITY_DZ])
+    )
 
 
 def tumbling_period(tau: np.ndarray, kappa_f: np.ndarray) -> int:
@@ -831,22 +836,18 @@ def _side_end(ch: Chain, drop: int = 0) -> float | None:
     return float(z[-period:].mean())
 
 
-def _gap(a: Chain, c: Chain) -> float:
-    ends = [_side_end(ch) for ch in (a, c)]
-    return math.inf if None in ends else abs(ends[1] - ends[0])
-
-
 def _settled(a: Chain, c: Chain, b: Budget) -> bool:
     """Both sides within ``tol`` of each other, neither (unless irregular) having moved away from the other by more
     than tol/2 in its last round: two sides drifting the same way can pass close by each other off the plane."""
-    if _gap(a, c) / 2 > b.tol:
+    ends = [_side_end(ch) for ch in (a, c)]
+    if None in ends or abs(ends[1] - ends[0]) / 2 > b.tol:
         return False
-    lower, upper = sorted((a, c), key=_side_end)
-    for ch, away in ((lower, -1.0), (upper, 1.0)):
+    away = (-1.0, 1.0) if ends[0] <= ends[1] else (1.0, -1.0)  # moving away: the lower side down, the upper up
+    for ch, end, sign in zip((a, c), ends, away, strict=True):
         if len(ch.series("z_f")) <= b.round_flips or _irregular(ch):
             continue
         before = _side_end(ch, drop=b.round_flips)
-        if before is not None and away * (_side_end(ch) - before) > b.tol / 2:
+        if before is not None and sign * (end - before) > b.tol / 2:
             return False
     return True
 
