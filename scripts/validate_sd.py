@@ -61,8 +61,9 @@ def main() -> None:
     p.add_argument("--hydro", default="sd")
     p.add_argument("--out", default="docs/data/sd_runs.jsonl")
     p.add_argument("--rtol", type=float, default=None, help="integrator rtol = atol (default: the model's)")
-    p.add_argument("--tilt", type=float, default=0.0, help="initial angle to the flow in the xz plane (degrees)")
-    p.add_argument("--bend", type=float, default=0.0, help="initial curvature of a C-shaped start (1/diameters)")
+    start = p.add_mutually_exclusive_group()  # a bent start is flow-aligned: bent_start does not tilt
+    start.add_argument("--tilt", type=float, default=0.0, help="initial angle to the flow in the xz plane (degrees)")
+    start.add_argument("--bend", type=float, default=0.0, help="initial curvature of a C-shaped start (1/diameters)")
     args = p.parse_args()
     tol = {} if args.rtol is None else {"rtol": args.rtol, "atol": args.rtol}
     model = fs.FiberModel(N=args.N, A=args.A, z0=args.z0, tilt=args.tilt, hydrodynamics=args.hydro, **tol)
