@@ -40,6 +40,7 @@ import numpy as np
 
 from . import lubrication as lub
 from . import pair_far_field as pff
+from . import wall_lubrication as wlub
 from .flow import bead_ambient_strain, bead_free_stream
 from .rpy import translational_mobility
 from .stresslets import _basis_projections, stresslet_pair
@@ -244,7 +245,7 @@ def _far_field_wall_resistance(z: float, out: np.ndarray) -> None:
 def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
     """Sphere–wall lubrication (3,) for the translational diagonal of R_SD: both walls, exact − far field.
 
-    For each wall within ``lub.WALL_EPS_OFF`` radii of gap: ``w(ε) [6πηa λ_exact(ε) − R_far(z)]`` with
+    For each wall within ``wlub.WALL_EPS_OFF`` radii of gap: ``w(ε) [6πηa λ_exact(ε) − R_far(z)]`` with
     Brenner's perpendicular and the Goldman–Cox–Brenner parallel factors (`fibersim.lubrication`), ``R_far``
     the lone bead's far-field resistance with all its self images, ``w`` the smooth switch-off.
     """
@@ -252,7 +253,7 @@ def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
     far = np.zeros(3)
     c = 6.0 * _PE * _A
     for d in (z, h - z):
-        w, perp, par = lub.wall_exact_factors_nb(d / _A - 1.0, lub.WALL_EPS_ON, lub.WALL_EPS_OFF, lub.XI_MIN)
+        w, perp, par = wlub.wall_exact_factors_nb(d / _A - 1.0, wlub.WALL_EPS_ON, wlub.WALL_EPS_OFF, lub.XI_MIN)
         if w == 0.0:
             continue
         _far_field_wall_resistance(max(d, _A * (1.0 + lub.XI_MIN)), far)
