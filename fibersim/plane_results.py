@@ -1,0 +1,156 @@
+"""The plane finder's results: one `Plane` per fixed point of the flip-to-flip map, a cell's `PlanesResult`,
+and the settings (`run_settings`) a cell's numbers depend on (model.md §5, §6).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+from .model import ParameterError
+from .plane_runs import Budget, get_budget
+
+# ---------------------------------------------------------------------------
+# results
+
+
+@dataclass
+class Plane:
+    """One fixed point of the flip-to-flip map."""
+
+    z_c: float
+    error: float
+    stability: str  #: 'stable' | 'unstable'
+    mode: int | None
+    gamma: float
+    irregularity: float = float("nan")
+    converged: bool = False
+    z_fit: float = float("nan")  #: zero of a linear fit of the drift over both sides' last flips
+    no_wall_match: bool | None = None
+    irregularity_parts: dict = field(default_factory=dict)  #: cv_tau, cv_kappa, dz_scatter of the more irregular side
+    period: int = 1  #: flips after which the tumbling repeats (`tumbling_period`; 1: every flip alike or irregular)
+    runs: list = field(default_factory=list)
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        for key, v in d.items():
+            if isinstance(v, float):
+                d[key] = None if math.isnan(v) else round(v, 5)
+        d["irregularity_parts"] = {k: (None if math.isnan(v) else v) for k, v in self.irregularity_parts.items()}
+        return d
+
+
+@dataclass
+class PlanesResult:
+    """All planes of one (N, A, walls, hydrodynamics) cell, the runs used and the tumbling data."""
+
+    N: int
+    A: float
+    walls: bool
+    hydrodynamics: str
+    h: float
+    budget: str
+    status: str  #: 'ok' | 'out' | 'none'
+    planes: list
+    runs: list
+    map_points: list  #: [(z, drift per flip)] of the map runs
+    tumbling: list  #: [(z_f, 1/τ, Jeffery 1/τ_J)]
+    message: str = ""
+    wall_s: float = 0.0
+    sim_time: float = 0.0
+    settings: dict = field(default_factory=dict)  #: `run_settings`: version, h, k, l0, tolerances, budget
+    map_range: tuple | None = None  #: the map runs' range of starting heights when the caller narrowed it
+
+    @property
+    def stable(self) -> list:
+        return [p for p in self.planes if p.stability == "stable"]
+
+    def to_dict(self) -> dict:
+        return {
+            "N": self.N,
+            "A": self.A,
+            "walls": self.walls,
+            "hydrodynamics": self.hydrodynamics,
+            "h": self.h,
+            "budget": self.budget,
+            "status": self.status,
+            "message": self.message,
+            "planes": [p.to_dict() for p in self.planes],
+            "runs": self.runs,
+            "map_points": [[round(z, 5), round(d, 7)] for z, d in self.map_points],
+            "tumbling": [[round(a, 5), round(b, 8), round(c, 8)] for a, b, c in self.tumbling],
+            "wall_s": round(self.wall_s, 2),
+            "sim_time": round(self.sim_time, 1),
+            **({} if self.map_range is None else {"map_range": list(self.map_range)}),
+            **self.settings,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> PlanesResult:
+        def f(v):
+            return float("nan") if v is None else v
+
+        planes = []
+        for p in d["planes"]:
+            p = dict(p)
+            for key in ("z_c", "error", "gamma", "irregularity", "z_fit"):
+                p[key] = f(p.get(key))
+            planes.append(Plane(**p))
+        return cls(
+            N=d["N"], A=d["A"], walls=d["walls"], hydrodynamics=d["hydrodynamics"], h=d["h"], budget=d["budget"],
+            status=d["status"], planes=planes, runs=d["runs"], map_points=[tuple(x) for x in d["map_points"]],
+            tumbling=[tuple(x) for x in d["tumbling"]], message=d.get("message", ""), wall_s=d.get("wall_s", 0.0),
+            sim_time=d.get("sim_time", 0.0), settings=settings_of(d),
+            map_range=tuple(d["map_range"]) if d.get("map_range") else None,
+        )  # fmt: skip
+
+    def rows(self) -> list[dict]:
+        """Rows of the shipped table (fibersim/data/planes.csv): one per plane, or one 'out'/'none' row."""
+        base = {"N": self.N, "A": self.A, "walls": int(self.walls), "hydrodynamics": self.hydrodynamics}
+        st = self.settings
+        base.update({name: st.get(name, self.h if name == "h" else float("nan")) for name in FINDER_DEFAULTS})
+        base.update(budget=st.get("budget", self.budget), fibersim_version=st.get("fibersim_version", ""))
+        if self.status != "ok" or not self.planes:
+            nan = float("nan")
+            return [dict(base, z_c=nan, error=nan, stability="", mode=nan, gamma=nan, status=self.status)]
+        return [
+            dict(
+                base,
+                z_c=p.z_c,
+                error=p.error,
+                stability=p.stability,
+                mode=float("nan") if p.mode is None else p.mode,
+                gamma=p.gamma,
+                status="ok",
+            )  # fmt: skip
+            for p in sorted(self.planes, key=lambda p: -p.z_c)
+        ]
+
+
+# ---------------------------------------------------------------------------
+# settings
+
+
+#: the keyword arguments of `plane_finder` beyond the cell itself, with their defaults
+FINDER_DEFAULTS: dict[str, float] = {"h": 50.0, "k": 80.0, "l0": 1.01, "rtol": 1e-6, "atol": 1e-6}
+
+
+def run_settings(budget: str | Budget, **model_kw: float) -> dict:
+    """What a cell's result depends on besides (N, A, walls, level): fibersim version, h, k, l0, rtol, atol, budget."""
+    from . import __version__
+
+    unknown = set(model_kw) - set(FINDER_DEFAULTS)
+    if unknown:
+        raise ParameterError(f"unknown plane-finder setting(s) {sorted(unknown)}; allowed: {sorted(FINDER_DEFAULTS)}")
+    b = get_budget(budget)
+    values = {name: float(model_kw.get(name, default)) for name, default in FINDER_DEFAULTS.items()}
+    return {"fibersim_version": __version__, **values, "budget": b.name, "budget_fields": asdict(b)}
+
+
+SETTINGS_KEYS = ("fibersim_version", *FINDER_DEFAULTS, "budget", "budget_fields")
+
+
+def settings_of(d: dict) -> dict:
+    """The `run_settings` recorded in a cell's dict (written by `PlanesResult.to_dict`); {} if it has none."""
+    return {k: d[k] for k in SETTINGS_KEYS if k in d} if "fibersim_version" in d else {}
