@@ -17,47 +17,39 @@
   more, the browser, which repaints the whole plot;
 * `close` (called when the browser session is destroyed) stops both.
 
-No physics lives here: everything is computed by ``fibersim``.
+No physics lives here: everything is computed by ``fibersim``. The frame clock (period, compute budgets,
+the process-wide governor) is in `app.frames`, the layout in `app.layout`, the readout table in `app.readout`,
+the plots in `app.plots` and the simulation side (one `runner.Run` per fiber) in `app.runner`.
 """
 
 from __future__ import annotations
 
 import io
-import math
 import os
 import tempfile
 import threading
 import time
 import traceback
-import weakref
 from collections import deque
 from contextlib import contextmanager
-from functools import partial
 
 import holoviews as hv
 import numpy as np
 import panel as pn
 import param
-from bokeh.models import CustomJSTickFormatter
 from bokeh.server.callbacks import PeriodicCallback as BokehPeriodicCallback
-from panel.io.state import set_curdoc
 
 import fibersim as fs
 from fibersim.observables import curvature, distance_to_wall, shear_to_bending
 from fibersim.units import HYDRO_LEVELS, PhysicalScale
 
-from . import plots, tables
+from . import layout, readout, tables
+from .frames import FRAME_MS, GOVERNOR, LIVE, MAX_COMPUTE_S, MIN_COMPUTE_S, SESSIONS_SHARE, SessionTick, nice_step
 from .presets import CUSTOM, PRESET_KEYS, PRESETS
-from .runner import Run, fmt, warm_up
+from .runner import Run, warm_up
 
 hv.extension("bokeh", logo=False)
 
-#: UI frame period (ms): 25 frames per second (a late tick skips one: the mean stays above 20)
-FRAME_MS = 40
-#: largest compute time of one frame, all fibers together (s); the frame's rest is for drawing
-MAX_COMPUTE_S = 0.020
-#: least compute time of a frame, so that a loaded machine still moves the fiber
-MIN_COMPUTE_S = 0.010
 #: samples kept in each trace buffer (2 per frame: 100 s of play)
 TRACE_LENGTH = 4000
 #: flips kept for the plots (a whole migration has a few hundred)
@@ -70,45 +62,7 @@ JOB_INTERVAL_S = {"where": 0.3, "z_m": 0.3, "kappa": 0.3, "live": 0.5}
 FLIP_JOBS = ("flips_zm", "flips_tau", "flips_trail")
 #: the parameters carried in the served app's URL
 URL_PARAMETERS = ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "side_by_side", "speed")
-COLOURS = plots.SLOT_COLOURS
 _DEBUG = bool(os.environ.get("FIBERSIM_APP_DEBUG"))
-#: the explorers of this process that are not closed (several sessions share one event loop)
-_LIVE: weakref.WeakSet = weakref.WeakSet()
-#: with several sessions, the share of the process's time (one interpreter lock) that frames may take
-SESSIONS_SHARE = 0.6
-
-
-class _Governor:
-    """Time spent on frames by all sessions of this process over the last second (drawing and computing)."""
-
-    def __init__(self, window: float = 1.0):
-        self.window = window
-        self._lock = threading.Lock()
-        self._spent: deque = deque()
-
-    def spend(self, seconds: float) -> None:
-        with self._lock:
-            self._spent.append((time.perf_counter(), seconds))
-
-    def busy(self) -> float:
-        """Fraction of the last ``window`` seconds spent on frames."""
-        now = time.perf_counter()
-        with self._lock:
-            while self._spent and self._spent[0][0] < now - self.window:
-                self._spent.popleft()
-            return sum(s for _, s in self._spent) / self.window
-
-
-_GOVERNOR = _Governor()
-
-
-def _nice_step(x: float) -> float:
-    """The sampling interval: ``x`` rounded down to 1, 2 or 5 times a power of ten (a stable grid)."""
-    if not (x > 0 and math.isfinite(x)):
-        return 1.0
-    e = math.floor(math.log10(x))
-    m = x / 10**e
-    return float((5 if m >= 5 else 2 if m >= 2 else 1) * 10**e)
 
 
 class Explorer(pn.viewable.Viewer):
@@ -159,7 +113,7 @@ class Explorer(pn.viewable.Viewer):
         self._last_frame = 0.0  # when this session last drew a frame (perf_counter)
         self._skips = {"backlog": 0, "shared": 0, "computing": 0}  # ticks without a frame, and why
         self._transient_faults: deque = deque(maxlen=20)  # interpreter-level faults a frame retried past
-        _LIVE.add(self)
+        LIVE.add(self)
         #: recent frames: compute (worker) and draw (UI) seconds, and the interval between drawn frames
         self.stats = {k: deque(maxlen=400) for k in ("compute", "draw", "tick", "interval")}
         self.frames_drawn = 0
@@ -390,10 +344,10 @@ class Explorer(pn.viewable.Viewer):
         span = self.speed * FRAME_MS / 1000.0
         budget = self.compute_budget() / len(runs)
         for run in runs:
-            run.advance(span, budget, _nice_step(min(span, run.rate * budget) / 2.0))
+            run.advance(span, budget, nice_step(min(span, run.rate * budget) / 2.0))
         self._compute_end = time.perf_counter()
         self.stats["compute"].append(self._compute_end - t0)
-        _GOVERNOR.spend(self.stats["compute"][-1])
+        GOVERNOR.spend(self.stats["compute"][-1])
 
     def _tick(self) -> None:
         """UI thread, every frame: draw what the worker computed, then ask it for the next frame."""
@@ -411,8 +365,8 @@ class Explorer(pn.viewable.Viewer):
         if self._backlog():
             self._skips["backlog"] += 1
             return  # the previous frame's refreshes still wait on the event loop: no new frame on top
-        starved = now - self._last_frame > 2.0 * len(_LIVE) * FRAME_MS / 1000.0  # fair: each session its turn
-        if len(_LIVE) > 1 and (late or _GOVERNOR.busy() > SESSIONS_SHARE) and not starved:
+        starved = now - self._last_frame > 2.0 * len(LIVE) * FRAME_MS / 1000.0  # fair: each session its turn
+        if len(LIVE) > 1 and (late or GOVERNOR.busy() > SESSIONS_SHARE) and not starved:
             self._skips["shared"] += 1
             return  # several sessions and the event loop falls behind: skip a frame, let it (and HTTP) breathe
         ready = self._ready()
@@ -565,7 +519,7 @@ class Explorer(pn.viewable.Viewer):
                 self.stats["interval"].append(now - self._last_draw)
             self._last_draw = now
             self.stats["draw"].append(now - t0)
-            _GOVERNOR.spend(now - t0)
+            GOVERNOR.spend(now - t0)
         else:
             self._last_draw = None
         if full or paused or (moved and k % 5 == 3):
@@ -659,13 +613,7 @@ class Explorer(pn.viewable.Viewer):
     # ------------------------------------------------------------------ readouts
     def mode_estimate(self, gamma: float | None, walls: bool) -> str:
         """The paper's mode for this Γ (N = 10 thresholds)."""
-        if gamma is None or not math.isfinite(gamma):
-            return "–"
-        if gamma < self.planes.gamma0:
-            return "1: wall-induced, nearly straight" + ("" if walls else " (no plane without walls)")
-        if gamma < self.planes.gamma1:
-            return "2: flow-induced, bent, regular"
-        return "3: very bent, irregular"
+        return readout.mode_name(gamma, walls, self.planes.gamma0, self.planes.gamma1)
 
     def _scale(self) -> PhysicalScale:
         return PhysicalScale(
@@ -711,43 +659,8 @@ class Explorer(pn.viewable.Viewer):
     def _update_readout(self) -> None:
         cols = [self.readout_values(s) for s in range(2) if self._runs[s] is not None]
         state = "playing" if self.playing else "paused"
-        if not cols:
-            self._readout.object = (
-                '<div>no fiber: fix the input. <span class="fs-beads">0</span> beads drawn · '
-                f'<span class="fs-state">{state}</span> · t = <span class="fs-time">0</span></div>'
-            )
-            return
-        rows = [
-            ("time t", lambda v: fmt(v["t"], 6, "t0"), lambda v: fmt(v["t_s"], 4, "s")),
-            ("height z_m", lambda v: fmt(v["z_m"], 4, "d"), lambda v: fmt(v["z_m_um"], 4, "µm")),
-            ("Γ (at last z_f)", lambda v: fmt(v["gamma"], 4), lambda v: ""),
-            ("flips", lambda v: str(v["flips"]), lambda v: ""),
-            ("last z_f", lambda v: fmt(v["z_f"], 4, "d"), lambda v: ""),
-            ("last τ", lambda v: fmt(v["tau"], 4, "t0"), lambda v: fmt(v["tau_s"], 3, "s")),
-            ("downstream x̄", lambda v: "", lambda v: fmt(v["x_mm"], 4, "mm")),
-            ("mode", lambda v: v["mode"], lambda v: ""),
-            ("simulated speed", lambda v: fmt(v["speed"], 3, "t0/s"), lambda v: ""),
-        ]
-        head = "".join(
-            f'<th colspan="2" style="color:{COLOURS[i]};text-align:left">{v["system"]}'
-            f"{' (stopped)' if v['stopped'] else ''}</th>"
-            for i, v in enumerate(cols)
-        )
-        body = "".join(
-            f"<tr><td>{name}</td>" + "".join(f"<td>{a(v)}</td><td>{b(v)}</td>" for v in cols) + "</tr>"
-            for name, a, b in rows
-        )
-        scale = self._scale()
         fps = self.fps if self.playing else None
-        self._readout.object = (
-            f'<table class="fs-readout" style="font-size:0.9em"><tr><th></th>{head}</tr>{body}</table>'
-            f'<div style="font-size:0.9em"><span class="fs-beads">{cols[0]["beads"]}</span> beads drawn · '
-            f'<span class="fs-state">{state}</span> · t = <span class="fs-time">{fmt(cols[0]["t"], 6)}</span>'
-            f' · <span class="fs-fps">{fmt(fps, 3)}</span> frames/s'
-            f' (<span class="fs-frames">{self.frames_drawn}</span> drawn)'
-            f" · here 1 d = {fmt(scale.to_micrometres(1.0), 3, 'µm')}, t0 = {fmt(scale.to_seconds(1.0) * 1e3, 3, 'ms')}"
-            "</div>"
-        )
+        self._readout.object = readout.readout_html(cols, state, fps, self.frames_drawn, self._scale())
 
     # ------------------------------------------------------------------ export
     def netcdf_bytes(self, slot: int = 0) -> io.BytesIO:
@@ -772,115 +685,17 @@ class Explorer(pn.viewable.Viewer):
         return f"fiber_N{self.N}_A{self.A:g}_z0{self.z0:g}_{self.hydrodynamics}_{sysname}.nc"
 
     # ------------------------------------------------------------------ layout
-    def _log_slider(self, name: str, label: str, lo: float, hi: float, digits: int):
-        code = f"return (10 ** tick).toPrecision({digits})"
-        slider = pn.widgets.FloatSlider(
-            label=label, start=math.log10(lo), end=math.log10(hi), step=0.01, value=math.log10(getattr(self, name)),
-            format=CustomJSTickFormatter(code=code), sizing_mode="stretch_width",
-        )  # fmt: skip
-
-        def to_param(event):
-            value = float(f"{10**event.new:.3g}")
-            b0, b1 = self.param[name].bounds
-            setattr(self, name, min(max(value, b0), b1))
-
-        def to_widget(event):
-            v = math.log10(event.new)
-            if abs(v - slider.value) > 2e-3:
-                slider.value = v
-
-        slider.param.watch(to_param, "value")
-        self.param.watch(to_widget, name)
-        return slider
-
     def controls(self) -> pn.Column:
         """The control column."""
-        w = pn.widgets
-        sw = dict(sizing_mode="stretch_width")
-        actions = (("play", "success", self.start), ("pause", "warning", self.stop),
-                   ("step", "primary", self.request_step), ("reset", "default", self.restart))  # fmt: skip
-        buttons = []
-        for key, kind, fn in actions:
-            button = w.Button(label=self.param[key].label, color=kind, width=66, css_classes=[f"fs-{key}"])
-            button.on_click(lambda event, fn=fn: fn())
-            buttons.append(button)
-        buttons = pn.Row(*buttons)
-        self._download = w.FileDownload(
-            callback=partial(self.netcdf_bytes, 0), filename=self.filename(0), label="⬇ trajectory (NetCDF)",
-            color="primary", css_classes=["fs-netcdf"], **sw,
-        )  # fmt: skip
-        self._twin_download = w.FileDownload(
-            callback=partial(self.netcdf_bytes, 1), filename=self.filename(1), label="⬇ twin trajectory (NetCDF)",
-            color="primary", visible=self.side_by_side, **sw,
-        )  # fmt: skip
-
-        def names(*_):
-            self._download.filename = self.filename(0)
-            self._twin_download.filename = self.filename(1)
-
-        self.param.watch(names, list(MODEL_KEYS))
-        png = w.Button(label="⬇ plots (PNG)", color="primary", css_classes=["fs-png"], **sw)
-        png.js_on_click(code=PNG_JS)
-        return pn.Column(
-            w.Select.from_param(self.param.preset, label="preset: the paper's cases", **sw),
-            buttons,
-            w.IntSlider.from_param(self.param.N, label="beads N", css_classes=["fs-n"], **sw),
-            self._log_slider("A", "bending stiffness A", 0.01, 5.0, 3),
-            w.EditableFloatSlider.from_param(self.param.z0, label="initial height z0", step=0.1, **sw),
-            w.EditableFloatSlider.from_param(self.param.tilt, label="initial tilt (degrees)", step=0.5, **sw),
-            w.Checkbox.from_param(self.param.walls, label="walls at z = 0 and z = h = 50"),
-            pn.pane.Markdown("hydrodynamics", margin=(0, 10)),
-            w.RadioButtonGroup.from_param(self.param.hydrodynamics, **sw),
-            w.Checkbox.from_param(self.param.side_by_side, label="walls and no walls, side by side"),
-            self._log_slider("speed", "speed (t0 per second)", 10.0, 20000.0, 2),
-            pn.pane.Markdown("**physical channel** (readouts)", margin=(10, 10, 0, 10)),
-            pn.Row(
-                w.FloatInput.from_param(self.param.channel_um, label="h (µm)", width=130),
-                w.FloatInput.from_param(self.param.vmax_mm_s, label="v_m (mm/s)", width=130),
-            ),
-            self._download,
-            self._twin_download,
-            png,
-            width=310,
-        )
+        column, self._download, self._twin_download = layout.control_column(self, MODEL_KEYS)
+        return column
 
     def panel(self) -> pn.viewable.Viewable:
         """The whole explorer, controls beside the plots: served by app/app.py, displayed in Jupyter."""
         if self._view is not None:
             return self._view
-        hvpane = partial(pn.pane.HoloViews, linked_axes=False)
-        fibers = []
-        for s in range(2):
-            title = "fiber shape (to scale)" if s == 0 else "its twin, other system"
-            fibers.append(
-                pn.Row(
-                    hvpane(plots.shape_plot(self._shape[s], self.h, title, COLOURS[s])),
-                    hvpane(plots.channel_plot(self._where[s], self.h, "in the channel", COLOURS[s])),
-                )
-            )
-        self._twin = fibers[1]
-        self._twin.visible = self.side_by_side
-        zm = hvpane(plots.zm_plot(self._model_pipe, self._zm, self._flips_zm, self.planes))
-        kappa = hvpane(plots.kappa_plot(self._kappa))
-        tau = hvpane(plots.tau_plot(self._model_pipe, self._flips_tau, self.h))
-        phase = hvpane(
-            plots.phase_plot(self._model_pipe, self._flips_trail, self._live, self.planes, self.h, self._new_models)
-        )
-        note = pn.pane.Markdown(
-            "Γ diagram: modes 1, 2, 3 (blue, green, orange) between the lines `z = h/2 − Γ·A` with "
-            f"Γ0 = {self.planes.gamma0:.0f} and Γ1 = {self.planes.gamma1:.0f} ({self.planes.gamma_source}); "
-            "□ the paper's planes (N = 10, walls); ● solid / ▲ dashed: the shipped z_c(A) for this N and level, "
-            "with / without walls (hollow: unstable), ▼ leaves the channel. "
-            f"{self.planes.message[:1].upper()}{self.planes.message[1:]}.",
-            styles={"font-size": "0.85em"},
-            width=430,
-        )
         info = pn.Column(self._alert, self._explain, self._readout, min_width=380, sizing_mode="stretch_width")
-        main = pn.Column(
-            pn.Row(fibers[0], self._twin, info),
-            pn.Row(pn.Column(zm, kappa), pn.Column(phase, note), pn.Column(tau)),
-            sizing_mode="stretch_width",
-        )
+        main, self._twin = layout.plots_view(self, info)
         self._view = pn.Row(self.controls(), main, sizing_mode="stretch_width")
         doc = pn.state.curdoc
         if doc is not None and doc.session_context is not None:
@@ -903,7 +718,7 @@ class Explorer(pn.viewable.Viewer):
         if doc is not None and doc.session_context is not None:
             # served: a Bokeh session callback (Panel's would defer its own start, forever for a client that
             # never reports the page as loaded, and keep the closed session from being discarded)
-            self._callback = _SessionTick(doc, self._tick, FRAME_MS)
+            self._callback = SessionTick(doc, self._tick, FRAME_MS)
             return
         try:  # a notebook: Panel's callback on the kernel's event loop
             self._callback = pn.state.add_periodic_callback(self._tick, period=FRAME_MS, start=True)
@@ -920,7 +735,7 @@ class Explorer(pn.viewable.Viewer):
     def close(self) -> None:
         """Stop the simulation, its worker thread and the periodic callback (the session was closed)."""
         self._closed = True
-        _LIVE.discard(self)
+        LIVE.discard(self)
         self.playing = False
         self._step_frames = 0
         self._stop.set()
@@ -950,55 +765,3 @@ class Explorer(pn.viewable.Viewer):
         mine = {id(o) for o in self._view.select()}
         for key in [k for k in list(Callback.registry.keys()) if id(k) in mine]:
             Callback.registry.pop(key, None)
-
-
-class _SessionTick:
-    """A periodic callback on a served Bokeh document, run with Panel's current document set to it."""
-
-    def __init__(self, doc, fn, period_ms: int):
-        self._doc = doc
-
-        def tick():
-            with set_curdoc(doc):
-                fn()
-
-        self._cb = doc.add_periodic_callback(tick, period_ms)
-        self.running = True
-
-    def stop(self) -> None:
-        if self.running:
-            self.running = False
-            try:
-                self._doc.remove_periodic_callback(self._cb)
-            except ValueError:  # already gone with the session
-                pass
-
-
-#: client side: draw every Bokeh canvas of the page into one PNG, where it is on the screen, and download it
-PNG_JS = """
-const canvases = [];
-function collect(root) {
-  for (const el of root.querySelectorAll('*')) {
-    if (el.shadowRoot) collect(el.shadowRoot);
-    if (el.tagName === 'CANVAS' && el.width > 0 && el.height > 0) canvases.push(el);
-  }
-}
-collect(document);
-if (canvases.length === 0) return;
-const rects = canvases.map(c => c.getBoundingClientRect()).filter(r => r.width > 0);
-const x0 = Math.min(...rects.map(r => r.left)), y0 = Math.min(...rects.map(r => r.top));
-const x1 = Math.max(...rects.map(r => r.right)), y1 = Math.max(...rects.map(r => r.bottom));
-const s = window.devicePixelRatio || 1;
-const out = document.createElement('canvas');
-out.width = Math.ceil((x1 - x0) * s); out.height = Math.ceil((y1 - y0) * s);
-const ctx = out.getContext('2d');
-ctx.fillStyle = 'white'; ctx.fillRect(0, 0, out.width, out.height);
-canvases.forEach(c => {
-  const r = c.getBoundingClientRect();
-  if (r.width > 0) ctx.drawImage(c, (r.left - x0) * s, (r.top - y0) * s, r.width * s, r.height * s);
-});
-const a = document.createElement('a');
-a.download = 'fibersim_plots.png';
-a.href = out.toDataURL('image/png');
-document.body.appendChild(a); a.click(); a.remove();
-"""

@@ -1,0 +1,159 @@
+"""The explorer's layout: the control column and the plots beside it, laid out from an `Explorer`'s parameters
+and streams (no state of their own, no physics).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import partial
+
+import panel as pn
+import param
+from bokeh.models import CustomJSTickFormatter
+
+from . import plots
+
+COLOURS = plots.SLOT_COLOURS
+
+
+def log_slider(
+    obj: param.Parameterized, name: str, label: str, lo: float, hi: float, digits: int
+) -> pn.widgets.FloatSlider:
+    """A slider over log10 of the number parameter ``name`` of ``obj`` (lo … hi), linked both ways."""
+    code = f"return (10 ** tick).toPrecision({digits})"
+    slider = pn.widgets.FloatSlider(
+        label=label, start=math.log10(lo), end=math.log10(hi), step=0.01, value=math.log10(getattr(obj, name)),
+        format=CustomJSTickFormatter(code=code), sizing_mode="stretch_width",
+    )  # fmt: skip
+
+    def to_param(event):
+        value = float(f"{10**event.new:.3g}")
+        b0, b1 = obj.param[name].bounds
+        setattr(obj, name, min(max(value, b0), b1))
+
+    def to_widget(event):
+        v = math.log10(event.new)
+        if abs(v - slider.value) > 2e-3:
+            slider.value = v
+
+    slider.param.watch(to_param, "value")
+    obj.param.watch(to_widget, name)
+    return slider
+
+
+def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, pn.widgets.FileDownload]:
+    """The control column of explorer ``ex``, and its two NetCDF downloads (renamed when ``model_keys`` change)."""
+    w = pn.widgets
+    sw = dict(sizing_mode="stretch_width")
+    actions = (("play", "success", ex.start), ("pause", "warning", ex.stop),
+               ("step", "primary", ex.request_step), ("reset", "default", ex.restart))  # fmt: skip
+    buttons = []
+    for key, kind, fn in actions:
+        button = w.Button(label=ex.param[key].label, color=kind, width=66, css_classes=[f"fs-{key}"])
+        button.on_click(lambda event, fn=fn: fn())
+        buttons.append(button)
+    download = w.FileDownload(
+        callback=partial(ex.netcdf_bytes, 0), filename=ex.filename(0), label="⬇ trajectory (NetCDF)",
+        color="primary", css_classes=["fs-netcdf"], **sw,
+    )  # fmt: skip
+    twin_download = w.FileDownload(
+        callback=partial(ex.netcdf_bytes, 1), filename=ex.filename(1), label="⬇ twin trajectory (NetCDF)",
+        color="primary", visible=ex.side_by_side, **sw,
+    )  # fmt: skip
+
+    def names(*_):
+        download.filename = ex.filename(0)
+        twin_download.filename = ex.filename(1)
+
+    ex.param.watch(names, list(model_keys))
+    png = w.Button(label="⬇ plots (PNG)", color="primary", css_classes=["fs-png"], **sw)
+    png.js_on_click(code=PNG_JS)
+    column = pn.Column(
+        w.Select.from_param(ex.param.preset, label="preset: the paper's cases", **sw),
+        pn.Row(*buttons),
+        w.IntSlider.from_param(ex.param.N, label="beads N", css_classes=["fs-n"], **sw),
+        log_slider(ex, "A", "bending stiffness A", 0.01, 5.0, 3),
+        w.EditableFloatSlider.from_param(ex.param.z0, label="initial height z0", step=0.1, **sw),
+        w.EditableFloatSlider.from_param(ex.param.tilt, label="initial tilt (degrees)", step=0.5, **sw),
+        w.Checkbox.from_param(ex.param.walls, label="walls at z = 0 and z = h = 50"),
+        pn.pane.Markdown("hydrodynamics", margin=(0, 10)),
+        w.RadioButtonGroup.from_param(ex.param.hydrodynamics, **sw),
+        w.Checkbox.from_param(ex.param.side_by_side, label="walls and no walls, side by side"),
+        log_slider(ex, "speed", "speed (t0 per second)", 10.0, 20000.0, 2),
+        pn.pane.Markdown("**physical channel** (readouts)", margin=(10, 10, 0, 10)),
+        pn.Row(
+            w.FloatInput.from_param(ex.param.channel_um, label="h (µm)", width=130),
+            w.FloatInput.from_param(ex.param.vmax_mm_s, label="v_m (mm/s)", width=130),
+        ),
+        download,
+        twin_download,
+        png,
+        width=310,
+    )
+    return column, download, twin_download
+
+
+def plots_view(ex, info: pn.Column) -> tuple[pn.Column, pn.Row]:
+    """The plots of explorer ``ex`` around its ``info`` column (alert, explanation, readout), and the twin's row."""
+    hvpane = partial(pn.pane.HoloViews, linked_axes=False)
+    fibers = []
+    for s in range(2):
+        title = "fiber shape (to scale)" if s == 0 else "its twin, other system"
+        fibers.append(
+            pn.Row(
+                hvpane(plots.shape_plot(ex._shape[s], ex.h, title, COLOURS[s])),
+                hvpane(plots.channel_plot(ex._where[s], ex.h, "in the channel", COLOURS[s])),
+            )
+        )
+    twin = fibers[1]
+    twin.visible = ex.side_by_side
+    zm = hvpane(plots.zm_plot(ex._model_pipe, ex._zm, ex._flips_zm, ex.planes))
+    kappa = hvpane(plots.kappa_plot(ex._kappa))
+    tau = hvpane(plots.tau_plot(ex._model_pipe, ex._flips_tau, ex.h))
+    phase = hvpane(plots.phase_plot(ex._model_pipe, ex._flips_trail, ex._live, ex.planes, ex.h, ex._new_models))
+    planes = ex.planes
+    note = pn.pane.Markdown(
+        "Γ diagram: modes 1, 2, 3 (blue, green, orange) between the lines `z = h/2 − Γ·A` with "
+        f"Γ0 = {planes.gamma0:.0f} and Γ1 = {planes.gamma1:.0f} ({planes.gamma_source}); "
+        "□ the paper's planes (N = 10, walls); ● solid / ▲ dashed: the shipped z_c(A) for this N and level, "
+        "with / without walls (hollow: unstable), ▼ leaves the channel. "
+        f"{planes.message[:1].upper()}{planes.message[1:]}.",
+        styles={"font-size": "0.85em"},
+        width=430,
+    )
+    main = pn.Column(
+        pn.Row(fibers[0], twin, info),
+        pn.Row(pn.Column(zm, kappa), pn.Column(phase, note), pn.Column(tau)),
+        sizing_mode="stretch_width",
+    )
+    return main, twin
+
+
+#: client side: draw every Bokeh canvas of the page into one PNG, where it is on the screen, and download it
+PNG_JS = """
+const canvases = [];
+function collect(root) {
+  for (const el of root.querySelectorAll('*')) {
+    if (el.shadowRoot) collect(el.shadowRoot);
+    if (el.tagName === 'CANVAS' && el.width > 0 && el.height > 0) canvases.push(el);
+  }
+}
+collect(document);
+if (canvases.length === 0) return;
+const rects = canvases.map(c => c.getBoundingClientRect()).filter(r => r.width > 0);
+const x0 = Math.min(...rects.map(r => r.left)), y0 = Math.min(...rects.map(r => r.top));
+const x1 = Math.max(...rects.map(r => r.right)), y1 = Math.max(...rects.map(r => r.bottom));
+const s = window.devicePixelRatio || 1;
+const out = document.createElement('canvas');
+out.width = Math.ceil((x1 - x0) * s); out.height = Math.ceil((y1 - y0) * s);
+const ctx = out.getContext('2d');
+ctx.fillStyle = 'white'; ctx.fillRect(0, 0, out.width, out.height);
+canvases.forEach(c => {
+  const r = c.getBoundingClientRect();
+  if (r.width > 0) ctx.drawImage(c, (r.left - x0) * s, (r.top - y0) * s, r.width * s, r.height * s);
+});
+const a = document.createElement('a');
+a.download = 'fibersim_plots.png';
+a.href = out.toDataURL('image/png');
+document.body.appendChild(a); a.click(); a.remove();
+"""
