@@ -3,7 +3,7 @@
 The ``sd`` level subtracts, for every close pair, the inverse of that pair's own free-space far-field
 (RPY-level force–torque–stresslet) grand mobility from the exact two-sphere resistance
 (`fibersim.stokesian.sd_resistance`). By rotation invariance that inverse has the tensor form of the exact
-resistance (`fibersim.lubrication._pair_matrix`), fixed by 22 scalars X^A_11 … Z^M_12 of the distance alone.
+resistance (`fibersim.pair_lubrication._pair_matrix`), fixed by 22 scalars X^A_11 … Z^M_12 of the distance alone.
 They are read off direct inverses at Chebyshev nodes of r ∈ [2a, 6a] and stored as Chebyshev series
 (`fibersim/data/pair_far_field_chebyshev.txt`, generated and checked by
 ``scripts/make_pair_far_field_table.py``: series against direct inverses to ~1e-13 of the largest entry), so a

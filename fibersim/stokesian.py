@@ -40,6 +40,7 @@ import numpy as np
 
 from . import lubrication as lub
 from . import pair_far_field as pff
+from . import pair_lubrication as plub
 from . import wall_lubrication as wlub
 from .flow import bead_ambient_strain, bead_free_stream
 from .rpy import translational_mobility
@@ -190,7 +191,7 @@ def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             rv = pos[j] - pos[i]
             r = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
             xi = max(r / _A - 2.0, lub.XI_MIN)
-            w = lub.smooth_cutoff(xi, lub.PAIR_XI_ON, lub.PAIR_XI_OFF)
+            w = lub.smooth_cutoff(xi, plub.PAIR_XI_ON, plub.PAIR_XI_OFF)
             if w == 0.0:
                 continue
             lub._scalars_exact(xi, lub._RAW_T, lub._REM_T, lub._GTAB, lub._PAR, lub._C0, lub._IDX, f)
@@ -199,11 +200,11 @@ def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
                 pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f_far)
                 for k in range(22):
                     f[k] -= f_far[k]
-            lub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
-            lub.add_pair_block(res, r2, i, j, w)
+            plub._pair_matrix(rv, f, _A, VISCOSITY, True, r2)
+            plub.add_pair_block(res, r2, i, j, w)
             if not tabled:  # overlapping pair: the exact matrix, minus the inverse of its grand mobility
                 pair_far_field_resistance(rv, r2)
-                lub.add_pair_block(res, r2, i, j, -w)
+                plub.add_pair_block(res, r2, i, j, -w)
     if walls:
         wl = np.zeros(3)
         for i in range(n):

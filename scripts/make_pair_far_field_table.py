@@ -9,7 +9,7 @@ distance alone. This script
 
 1. computes R_2B,∞ at Chebyshev nodes of r ∈ [2a, 6a] (contact to the end of the lubrication switch-off),
    by inverting the pair's grand mobility (`stokesian.pair_far_field_resistance`), and reads the 22 scalars off it by least squares
-   on the tensor forms `lubrication._pair_matrix` builds (checking that the matrix lies in their span);
+   on the tensor forms `plub._pair_matrix` builds (checking that the matrix lies in their span);
 2. fits a Chebyshev series of degree ``--degree`` to each scalar;
 3. checks the series against direct inverses at random distances and orientations (max error printed,
    relative to the largest entry) and writes the coefficients (one row per scalar).
@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
-from fibersim import lubrication as lub
+from fibersim import pair_lubrication as plub
 from fibersim import stokesian
 from fibersim.units import BEAD_RADIUS, VISCOSITY
 
@@ -47,7 +47,7 @@ def tensor_forms(rvec: np.ndarray) -> np.ndarray:
     for k in range(22):
         f = np.zeros(22)
         f[k] = 1.0
-        lub._pair_matrix(rvec, f, A, VISCOSITY, True, out)
+        plub._pair_matrix(rvec, f, A, VISCOSITY, True, out)
         cols[:, k] = out.ravel()
     return cols
 
@@ -84,7 +84,7 @@ def main() -> None:
         d = rng.normal(size=3)
         rvec = r * d / np.linalg.norm(d)
         f = np.array([cheb.chebval(2.0 * (r - lo) / (hi - lo) - 1.0, coef[k]) for k in range(22)])
-        lub._pair_matrix(rvec, f, A, VISCOSITY, True, out)
+        plub._pair_matrix(rvec, f, A, VISCOSITY, True, out)
         direct = far_field_pair_resistance(rvec)
         worst = max(worst, float(np.abs(out - direct).max() / np.abs(direct).max()))
     print(f"tensor-form residual at the nodes {worst_span:.1e}; series vs direct inverse (200 random) {worst:.1e}")

@@ -26,6 +26,7 @@ import numpy as np
 import pytest
 
 from fibersim import lubrication as L
+from fibersim import pair_lubrication as PL
 
 A = L.A_DEFAULT
 ETA = L.ETA_DEFAULT
@@ -284,21 +285,21 @@ def test_pair_matrix_symmetric_positive_definite():
     rng = np.random.default_rng(1)
     for xi in np.geomspace(1e-5, 30.0, 25):
         d = _unit(rng)
-        R = L.pair_resistance_matrix(d * (2 + xi) * A, "FTS")
+        R = PL.pair_resistance_matrix(d * (2 + xi) * A, "FTS")
         assert np.array_equal(R, R.T)
         ev = np.linalg.eigvalsh(R)
         assert ev.min() > 0.5, (xi, ev.min())
-        Rft = L.pair_resistance_matrix(d * (2 + xi) * A, "FT")
+        Rft = PL.pair_resistance_matrix(d * (2 + xi) * A, "FT")
         keep = list(range(6)) + list(range(11, 17))
         assert np.allclose(Rft, R[np.ix_(keep, keep)])
         if xi < 0.99:  # the singular part alone is positive semidefinite below xi = 1
-            Rs = L.pair_resistance_matrix(d * (2 + xi) * A, "FTS", "singular")
+            Rs = PL.pair_resistance_matrix(d * (2 + xi) * A, "FTS", "singular")
             evs = np.linalg.eigvalsh(Rs)
             assert evs.min() > -1e-9 * evs.max()
 
 
 def test_isolated_sphere_limit():
-    R = L.pair_resistance_matrix([0.0, 0.0, 2000.0 * A], "FTS")
+    R = PL.pair_resistance_matrix([0.0, 0.0, 2000.0 * A], "FTS")
     single = np.diag([6 * math.pi * ETA * A] * 3 + [8 * math.pi * ETA * A**3] * 3 + [20 / 3 * math.pi * ETA * A**3] * 5)
     assert np.allclose(R[:11, :11], single, atol=1e-5)
     assert np.allclose(R[11:, 11:], single, atol=1e-5)
@@ -310,8 +311,8 @@ def test_isolated_sphere_limit():
 def test_matrix_matches_cartesian_tensors():
     r = np.array([0.3, -0.7, 0.5])
     r *= 2.05 * A / np.linalg.norm(r)
-    R = L.pair_resistance_matrix(r, "FTS")
-    T = L.pair_resistance_tensors(r)
+    R = PL.pair_resistance_matrix(r, "FTS")
+    T = PL.pair_resistance_tensors(r)
     B5 = L.STRAIN_BASIS
     for al in range(2):
         for be in range(2):
@@ -341,13 +342,13 @@ def test_rotation_covariance():
     P1[3:6, 3:6] = Q
     P1[6:, 6:] = D
     P = np.kron(np.eye(2), P1)
-    assert np.allclose(L.pair_resistance_matrix(Q @ r), P @ L.pair_resistance_matrix(r) @ P.T)
+    assert np.allclose(PL.pair_resistance_matrix(Q @ r), P @ PL.pair_resistance_matrix(r) @ P.T)
 
 
 def _free_pair_relative_velocity(s, E):
     """Force- and torque-free pair in the linear flow u = E.x: U2 - U1 and E.(x2 - x1)."""
     r = np.array([s * A, 0.0, 0.0])
-    R = L.pair_resistance_matrix(r, "FTS")
+    R = PL.pair_resistance_matrix(r, "FTS")
     e = np.einsum("mij,ij->m", L.STRAIN_BASIS, E)
     ft = list(range(6)) + list(range(11, 17))
     ee = list(range(6, 11)) + list(range(17, 22))
@@ -404,54 +405,54 @@ def _rpy_ft_pair_mobility(rvec):
 def test_sd_correction_against_rpy_far_field():
     """R_exact - inv(M_RPY) (FT): positive semidefinite, decays beyond the default cutoff."""
     d = np.array([0.6, 0.0, 0.8])
-    for xi in (1e-3, 0.02, 0.3, 1.0, 2.04, L.PAIR_XI_OFF):
+    for xi in (1e-3, 0.02, 0.3, 1.0, 2.04, PL.PAIR_XI_OFF):
         rv = d * (2 + xi) * A
         Rf = np.linalg.inv(_rpy_ft_pair_mobility(rv))
-        D = L.pair_resistance_matrix(rv, "FT") - Rf
+        D = PL.pair_resistance_matrix(rv, "FT") - Rf
         assert np.linalg.eigvalsh(D).min() > -1e-9
-        lub = L.pair_lubrication_resistance(rv, "FT", far_field=Rf)
-        w = L.smooth_cutoff(xi, L.PAIR_XI_ON, L.PAIR_XI_OFF)
+        lub = PL.pair_lubrication_resistance(rv, "FT", far_field=Rf)
+        w = L.smooth_cutoff(xi, PL.PAIR_XI_ON, PL.PAIR_XI_OFF)
         assert np.allclose(lub, w * D)
     assert np.abs(D).max() < 0.004 * 6 * math.pi * ETA * A  # what the cutoff drops at xi = 4
 
 
 def test_pair_lubrication_cutoff_and_singular_mode():
     d = np.array([0.0, 1.0, 0.0])
-    n = L.pair_lubrication_resistance(d * (2 + 0.1) * A, "FTS")
-    assert np.allclose(n, L.pair_resistance_matrix(d * (2 + 0.1) * A, "FTS", "singular"))
-    assert not np.any(L.pair_lubrication_resistance(d * (2 + 1.001 * L.SINGULAR_XI_OFF) * A))
-    assert not np.any(L.pair_lubrication_resistance(d * 5.0, "FT", far_field=np.eye(12)))
+    n = PL.pair_lubrication_resistance(d * (2 + 0.1) * A, "FTS")
+    assert np.allclose(n, PL.pair_resistance_matrix(d * (2 + 0.1) * A, "FTS", "singular"))
+    assert not np.any(PL.pair_lubrication_resistance(d * (2 + 1.001 * PL.SINGULAR_XI_OFF) * A))
+    assert not np.any(PL.pair_lubrication_resistance(d * 5.0, "FT", far_field=np.eye(12)))
     # overlapping spheres are evaluated at the minimal gap, not rejected
-    over = L.pair_lubrication_resistance(d * 1.9 * A, "FT")
+    over = PL.pair_lubrication_resistance(d * 1.9 * A, "FT")
     assert np.all(np.isfinite(over)) and over[1, 1] > 1e3
     with pytest.raises(ValueError):
-        L.pair_lubrication_resistance(d, "FT", far_field=np.eye(5))
+        PL.pair_lubrication_resistance(d, "FT", far_field=np.eye(5))
 
 
 def test_assemble_pair_lubrication():
     pos = np.array([[0.0, 0.0, 3.0], [1.01, 0.0, 3.0], [1.8, 0.6, 3.0], [9.0, 0.0, 3.0]])
     for kind, nb_ in (("FTS", 11), ("FT", 6)):
-        tot = L.assemble_pair_lubrication(pos, kind)
+        tot = PL.assemble_pair_lubrication(pos, kind)
         ref = np.zeros_like(tot)
         for i in range(4):
             for j in range(i + 1, 4):
-                blk = L.pair_lubrication_resistance(pos[j] - pos[i], kind)
+                blk = PL.pair_lubrication_resistance(pos[j] - pos[i], kind)
                 idx = np.r_[i * nb_ : (i + 1) * nb_, j * nb_ : (j + 1) * nb_]
                 ref[np.ix_(idx, idx)] += blk
         assert np.allclose(tot, ref)
         assert np.array_equal(tot, tot.T)
 
     def far(rv):
-        return 0.5 * L.pair_resistance_matrix(rv, "FT")
+        return 0.5 * PL.pair_resistance_matrix(rv, "FT")
 
-    tot = L.assemble_pair_lubrication(pos, "FT", "exact", far_field=far)
+    tot = PL.assemble_pair_lubrication(pos, "FT", "exact", far_field=far)
     ref = np.zeros_like(tot)
     for i in range(4):
         for j in range(i + 1, 4):
             rv = pos[j] - pos[i]
-            w = L.smooth_cutoff(np.linalg.norm(rv) / A - 2, L.PAIR_XI_ON, L.PAIR_XI_OFF)
+            w = L.smooth_cutoff(np.linalg.norm(rv) / A - 2, PL.PAIR_XI_ON, PL.PAIR_XI_OFF)
             idx = np.r_[6 * i : 6 * i + 6, 6 * j : 6 * j + 6]
-            ref[np.ix_(idx, idx)] += 0.5 * w * L.pair_resistance_matrix(rv, "FT")
+            ref[np.ix_(idx, idx)] += 0.5 * w * PL.pair_resistance_matrix(rv, "FT")
     assert np.allclose(tot, ref)
 
 
@@ -474,7 +475,7 @@ def test_conventions_match_the_fts_far_field():
     d /= np.linalg.norm(d)
     x = np.array([np.zeros(3), d * 12.0 * A])
     g, _ = ref.grand_matrix(x, A, ETA)  # [F1 F2 S1 S2] -> [U1 U2 Einf1 Einf2]
-    mob = np.linalg.inv(L.pair_resistance_matrix(x[1] - x[0], "FTS"))  # torque-free columns
+    mob = np.linalg.inv(PL.pair_resistance_matrix(x[1] - x[0], "FTS"))  # torque-free columns
     idx = [0, 1, 2, 11, 12, 13] + list(range(6, 11)) + list(range(17, 22))
     J = np.diag([1.0] * 6 + [-1.0] * 10)
     m = J @ mob[np.ix_(idx, idx)] @ J

@@ -13,7 +13,7 @@ import scipy.linalg as sla
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 mb = pytest.importorskip("multiblob_reference")
 
-from fibersim import lubrication as lub  # noqa: E402
+from fibersim import pair_lubrication as plub  # noqa: E402
 from fibersim.units import VISCOSITY  # noqa: E402
 
 PE = np.pi * VISCOSITY
@@ -38,7 +38,7 @@ def test_shell_rotation_and_pair_interaction_converge_to_the_exact_sphere():
     """Rotational drag of a lone shell → 8πηa³ and a free pair's interaction → Jeffrey–Onishi, errors
     falling with the number of blobs (the shells are a discretisation of the sphere, not a model of it)."""
     rv = np.array([1.212, 0.0, 1.616])  # r = 2.02: second neighbours
-    ex22 = lub.pair_resistance_matrix(rv, "FTS", "exact")
+    ex22 = plub.pair_resistance_matrix(rv, "FTS", "exact")
     exvv, _ = mb._vv_ve(ex22)
     one = np.diag([6 * PE * 0.5] * 3 + [8 * PE * 0.125] * 3)
     ex_int = exvv - sla.block_diag(one, one)

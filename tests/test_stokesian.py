@@ -5,6 +5,7 @@ import pytest
 
 import fibersim as fs
 from fibersim import lubrication as lub
+from fibersim import pair_lubrication as plub
 from fibersim.flow import poiseuille
 from fibersim.stokesian import grand_mobility, sd_mobility_and_ambient
 from fibersim.units import BEAD_RADIUS as a
@@ -131,7 +132,7 @@ def test_pair_far_field_series_is_the_inverse_of_the_pair_grand_mobility():
         direct = np.empty((22, 22))
         pair_far_field_resistance(rv, direct)
         pff.far_field_pair_scalars(r, pff.COEFFICIENTS, f)
-        lub._pair_matrix(rv, f, a, eta, True, blk)
+        plub._pair_matrix(rv, f, a, eta, True, blk)
         np.testing.assert_allclose(blk, direct, rtol=0, atol=1e-12 * np.abs(direct).max())
 
 
