@@ -193,8 +193,12 @@ class SyntheticMap:
     straight start's shape transient: a fresh start's n-th flip moves by
     ``transient·exp(−n/transient_flips)`` more. ``cycle`` (factors c_0 … c_p−1)
     scales τ and κ_f of flip n by c_(n mod p), and ``z_cycle`` adds its entry
-    n mod p to the z_f reported: a period-p orbit. Picklable, so it runs on
-    Dask workers too; ``calls`` counts the runs made in this process.
+    n mod p to the z_f reported: a period-p orbit. ``z_noise`` adds to the z_f
+    reported a stationary AR(1) fluctuation of that standard deviation and
+    lag-1 correlation ``z_corr``, the same sequence for every segment of one
+    trajectory (seeded by ``seed`` and the start z0): an irregular attractor's
+    slow wandering. Picklable, so it runs on Dask workers too; ``calls`` counts
+    the runs made in this process.
     """
 
     def __init__(
@@ -208,7 +212,11 @@ class SyntheticMap:
         transient_flips: float = 5.0,
         cycle: Sequence[float] | None = None,
         z_cycle: Sequence[float] | None = None,
+        z_noise: float = 0.0,
+        z_corr: float = 0.0,
+        seed: int = 0,
     ):
+        self.z_noise, self.z_corr, self.seed = float(z_noise), float(z_corr), int(seed)
         self.cycle = None if cycle is None else tuple(float(c) for c in cycle)
         self.z_cycle = None if z_cycle is None else tuple(float(c) for c in z_cycle)
         self.drift = drift
@@ -246,6 +254,8 @@ class SyntheticMap:
         z_f = np.array(zs)
         if self.z_cycle is not None:
             z_f += [self.z_cycle[(first + i) % len(self.z_cycle)] for i in range(n)]
+        if self.z_noise and n:
+            z_f += self._wander(spec.z0, first + n)[first:]
         t_f = spec.time + np.cumsum(self.tau * jitter[0]) - 0.5 * self.tau
         pos = np.zeros((spec.N, 3))
         pos[:, 2] = zs[-1]
@@ -253,6 +263,17 @@ class SyntheticMap:
             spec, t_f, z_f, 0.5 * jitter[1], event, float(t_f[-1] + 0.5 * self.tau) if n else spec.time,
             None if event == "out" else pos, 0.0,
         )  # fmt: skip
+
+    def _wander(self, z0: float, n: int) -> np.ndarray:
+        """The AR(1) fluctuation of flips 0 … n−1 of the trajectory started at ``z0`` (`z_noise`, `z_corr`)."""
+        rng = np.random.default_rng([self.seed, abs(hash(round(z0, 6))) % 2**32])
+        kicks = rng.normal(size=n) * self.z_noise * np.sqrt(1.0 - self.z_corr**2)
+        out = np.empty(n)
+        x = rng.normal() * self.z_noise  # the stationary distribution from the first flip
+        for i in range(n):
+            out[i] = x
+            x = self.z_corr * x + kicks[i]
+        return out
 
 
 # ---------------------------------------------------------------------------

@@ -66,10 +66,15 @@ from .tumbling import (
 )
 from .units import BEAD_RADIUS
 
+#: an irregular side's height is the mean of its last flips (`_side`); a plane is not settled before each
+#: irregular side's mean has this many: its z_f wanders slowly over the attractor (lag-1 correlation ≈ 0.9
+#: at the sd lower A = 0.05 plane), so that the means of fewer flips differ by more than a tolerance
+IRREGULAR_WINDOW = 40
+
 __all__ = [  # the finder's public names, including those of its parts (plane_runs, plane_results, tumbling)
-    "BUDGETS", "FINDER_DEFAULTS", "IRREGULARITY_DZ", "IRREGULARITY_THRESHOLD", "KAPPA_FLOOR", "MAX_MAP_FLIPS",
-    "MAX_PERIOD", "PERIOD_TOL", "SETTINGS_KEYS", "Z_OUT", "Budget", "Chain", "Plane", "PlanesResult", "RunResult",
-    "RunSpec", "SyntheticMap", "accumulation_planes", "check_map_range", "drive", "estimate_thresholds",
+    "BUDGETS", "FINDER_DEFAULTS", "IRREGULAR_WINDOW", "IRREGULARITY_DZ", "IRREGULARITY_THRESHOLD", "KAPPA_FLOOR",
+    "MAX_MAP_FLIPS", "MAX_PERIOD", "PERIOD_TOL", "SETTINGS_KEYS", "Z_OUT", "Budget", "Chain", "Plane", "PlanesResult",
+    "RunResult", "RunSpec", "SyntheticMap", "accumulation_planes", "check_map_range", "drive", "estimate_thresholds",
     "execute_run", "find_zeros", "flip_time", "get_budget", "irregularity", "oscillation_amplitude",
     "plane_finder", "run_settings", "settings_of", "tumbling_period", "z_range",
 ]  # fmt: skip
@@ -321,43 +326,58 @@ def _unique_segments(chains: list[Chain]) -> list[RunResult]:
     return out
 
 
-def _side_end(ch: Chain, drop: int = 0) -> float | None:
-    """A side's height ``drop`` flips before its last: that z_f, or for a periodic orbit its last period's mean."""
+def _side(ch: Chain, b: Budget, drop: int = 0) -> tuple[float, int, bool] | None:
+    """A side's height ``drop`` flips before its last, the number of flips it averages and whether it is irregular.
+
+    The height is the last z_f; for a periodic orbit its last period's mean; for irregular tumbling the mean of
+    the last half of its flips, none of its first round (the approach): there z_f wanders slowly over the
+    attractor, so one flip is one sample of it. None without flips.
+    """
     t, z, kappa = (ch.series(name) for name in ("t_f", "z_f", "kappa_f"))
     if drop:
         t, z, kappa = t[:-drop], z[:-drop], kappa[:-drop]
     if len(z) == 0:
         return None
-    period = irregularity(t, z, kappa)["period"]
-    return float(z[-period:].mean())
+    irr = irregularity(t, z, kappa)
+    irregular = irr["period"] == 1 and irr["index"] > IRREGULARITY_THRESHOLD
+    window = max(1, min(len(z) // 2, len(z) - b.round_flips)) if irregular else irr["period"]
+    return float(z[-window:].mean()), window, irregular
+
+
+def _side_end(ch: Chain, b: Budget, drop: int = 0) -> float | None:
+    """A side's height (`_side`), None without flips."""
+    side = _side(ch, b, drop)
+    return None if side is None else side[0]
 
 
 def _settled(a: Chain, c: Chain, b: Budget) -> bool:
     """Both sides within ``tol`` of each other, neither (unless irregular) having moved away from the other by more
-    than tol/2 in its last round: two sides drifting the same way can pass close by each other off the plane."""
-    ends = [_side_end(ch) for ch in (a, c)]
-    if None in ends or abs(ends[1] - ends[0]) / 2 > b.tol:
+    than tol/2 in its last round: two sides drifting the same way can pass close by each other off the plane.
+    An irregular side's mean must average at least `IRREGULAR_WINDOW` flips first."""
+    sides = [_side(ch, b) for ch in (a, c)]
+    if None in sides:
+        return False
+    ends = [side[0] for side in sides]
+    if abs(ends[1] - ends[0]) / 2 > b.tol:
         return False
     away = (-1.0, 1.0) if ends[0] <= ends[1] else (1.0, -1.0)  # moving away: the lower side down, the upper up
-    for ch, end, sign in zip((a, c), ends, away, strict=True):
-        if len(ch.series("z_f")) <= b.round_flips or _irregular(ch):
+    for ch, (end, window, irregular), sign in zip((a, c), sides, away, strict=True):
+        if irregular:
+            if window < IRREGULAR_WINDOW:
+                return False
             continue
-        before = _side_end(ch, drop=b.round_flips)
+        if len(ch.series("z_f")) <= b.round_flips:
+            continue
+        before = _side_end(ch, b, drop=b.round_flips)
         if before is not None and sign * (end - before) > b.tol / 2:
             return False
     return True
 
 
-def _irregular(ch: Chain) -> bool:
-    """Whether a side tumbles irregularly: its `irregularity` index above `IRREGULARITY_THRESHOLD`."""
-    index = irregularity(ch.series("t_f"), ch.series("z_f"), ch.series("kappa_f"))["index"]
-    return bool(index > IRREGULARITY_THRESHOLD)
-
-
 def _finish_plane(plane: Plane, a: Chain, c: Chain, b: Budget, h: float, A: float) -> None:
     za, zc = a.series("z_f"), c.series("z_f")
     plane.runs += [a.id, c.id]
-    ends = [e for e in (_side_end(a), _side_end(c)) if e is not None]
+    ends = [e for e in (_side_end(a, b), _side_end(c, b)) if e is not None]
     if not ends:
         plane.note = "confirmation runs produced no flips"
         return

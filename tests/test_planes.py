@@ -399,3 +399,16 @@ def test_zc_map_flips_reaches_the_finder_and_a_bad_one_exits_2(capsys, monkeypat
     with pytest.raises(SystemExit) as exc:  # argparse's own exit, still one line and status 2
         main(["zc", "--N", "10", "--A", "0.2", "--map-flips", "many", "--quiet"])
     assert exc.value.code == 2 and "map_flips = 'many' is not an integer" in capsys.readouterr().err
+
+
+def test_an_irregular_planes_sides_are_long_window_means():
+    """On an irregular attractor z_f wanders slowly (the sd lower A = 0.05 plane: s.d. 0.18, lag-1 correlation
+    0.9); two sides' last flips are two samples of it, the means of their last rounds a much better estimate."""
+    errors = []
+    for seed in range(30):
+        runner = SyntheticMap(lambda z: -0.1 * (z - 10.4), noise=0.3, z_noise=0.18, z_corr=0.9, seed=seed)
+        (p,) = accumulation_planes(10, 0.05, runner=runner, map_range=(8.5, 12.0)).stable
+        assert p.mode == 3
+        errors.append(p.z_c - 10.4)
+    rms = float(np.sqrt(np.mean(np.square(errors))))
+    assert rms < 0.09, rms  # the last flips alone: ≈ 0.13 (two samples of the attractor)
