@@ -9,7 +9,7 @@ Following Durlofsky, Brady & Bossis (1987), the resistance matrix is
   beads (RPY level, force–torque–stresslet, with the monopole wall images of
   the ``fts`` level), ``[U − u∞; Ω − ω∞; E∞] = G [F; T; S]``, rewritten in
   Jeffrey–Onishi's sign convention by ``J`` (strain components negated);
-* ``R_2B,exact`` the exact two-sphere resistance (`fibersim.lubrication`) and
+* ``R_2B,exact`` the exact two-sphere resistance (`fibersim.pair_lubrication`) and
   ``R_2B,∞`` the inverse of the same pair's free-space far-field grand
   mobility (from its 22 scalar functions of r, `fibersim.pair_far_field`),
   switched off smoothly with the gap ``ξ = r/a − 2``;
@@ -247,7 +247,7 @@ def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
     """Sphere–wall lubrication (3,) for the translational diagonal of R_SD: both walls, exact − far field.
 
     For each wall within ``wlub.WALL_EPS_OFF`` radii of gap: ``w(ε) [6πηa λ_exact(ε) − R_far(z)]`` with
-    Brenner's perpendicular and the Goldman–Cox–Brenner parallel factors (`fibersim.lubrication`), ``R_far``
+    Brenner's perpendicular and the Goldman–Cox–Brenner parallel factors (`fibersim.wall_lubrication`), ``R_far``
     the lone bead's far-field resistance with all its self images, ``w`` the smooth switch-off.
     """
     out[:] = 0.0
