@@ -24,10 +24,12 @@ level with all wall images; `fts` has the monopole's only.
 
 With per-bead unknowns ``V = (U − u∞, Ω − ω∞)`` and ``R_SD [V; −E∞] = [F; 0; −S]``,
 the beads move with ``V = R_VV⁻¹ ([F; 0] + R_VE E∞)``: the bead mobility is the
-translational block of ``R_VV⁻¹``. For velocities alone (`sd_velocity`, the
-integrator's stage evaluations) the same problem is one linear solve, without
-forming ``G⁻¹``. Far apart (every pair beyond the cut-off, beads away from the
-walls) and without walls this is exactly the ``fts`` level.
+translational block of ``R_VV⁻¹`` (`sd_mobility_from_resistance`). The kernels the
+integrator calls solve the same problem without forming ``G⁻¹``: one linear solve
+for velocities (`sd_velocity`, the stage evaluations), one LU with 3N + 1
+right-hand sides for the mobility (`sd_mobility_and_ambient`, the Jacobian). Far
+apart (every pair beyond the cut-off, beads away from the walls) and without walls
+this is exactly the ``fts`` level.
 
 Ordering inside this module is bead-major: bead i owns rows 11 i … 11 i + 10 =
 (U 3, Ω 3, E 5), the strain in the 5-basis of `fibersim.stresslets`.
@@ -265,10 +267,49 @@ def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
 
 @nb.njit(cache=True, error_model="numpy")
 def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
-    """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``sd`` level."""
+    """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``sd`` level.
+
+    The mixed problem of `sd_velocity` solved for 3N + 1 right-hand sides at once (a unit force on each bead
+    component, and the ambient strain): one LU of the 11N system instead of the inverses of G (11N) and R_VV
+    (6N) that `sd_mobility_from_resistance` takes; the same to round-off, ~15 % cheaper per call.
+    """
+    n = pos.shape[0]
+    a, g, einf = _sd_system(pos, walls, h, flow)
+    rhs = np.zeros((11 * n, 3 * n + 1))
+    for i in range(n):
+        for k in range(3):
+            rhs[11 * i + k, 3 * i + k] = 1.0
+        for k in range(6, 11):
+            rhs[11 * i + k, 3 * n] = einf[5 * i + k - 6]
+    y = np.linalg.solve(a, rhs)
+    g_u = np.empty((3 * n, 11 * n))
+    for i in range(n):
+        for k in range(3):
+            g_u[3 * i + k] = g[11 * i + k]
+    v = g_u @ y  # V = (G y)_U for each right-hand side
+    m = np.ascontiguousarray(v[:, : 3 * n])
+    u = bead_free_stream(pos, flow, True) + v[:, 3 * n]
+    _symmetrise(m)
+    return m, u
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sd_mobility_from_resistance(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """`sd_mobility_and_ambient` the direct way: R_SD formed (`sd_resistance`), R_VV inverted; the reference
+    the tests hold the one-solve kernels to."""
     n = pos.shape[0]
     r = uo_rows(sd_resistance(pos, walls, h), n)
     return bead_mobility_from_rows(np.ascontiguousarray(r[:, : 6 * n]), np.ascontiguousarray(r[:, 6 * n :]), pos, flow)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _symmetrise(m: np.ndarray) -> None:
+    """Symmetrise a mobility in place against round-off (the exact one is symmetric)."""
+    for a_ in range(m.shape[0]):
+        for b_ in range(a_ + 1, m.shape[0]):
+            s = 0.5 * (m[a_, b_] + m[b_, a_])
+            m[a_, b_] = s
+            m[b_, a_] = s
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -300,32 +341,19 @@ def bead_mobility_from_rows(rvv: np.ndarray, rve: np.ndarray, pos: np.ndarray, f
             for j in range(n):
                 for q in range(3):
                     m[3 * i + p, 3 * j + q] = mvv[6 * i + p, 6 * j + q]
-    # symmetrise against round-off (R_VV is symmetric)
-    for a_ in range(3 * n):
-        for b_ in range(a_ + 1, 3 * n):
-            s = 0.5 * (m[a_, b_] + m[b_, a_])
-            m[a_, b_] = s
-            m[b_, a_] = s
+    _symmetrise(m)  # R_VV is symmetric
     return m, u
 
 
 @nb.njit(cache=True, error_model="numpy")
-def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
-    """Bead velocities (N, 3) at the ``sd`` level under forces (N, 3), without forming the mobility.
-
-    With ``R_SD = J G⁻¹ J + L`` (J negates strain components) and ``v = [V; −E∞] = J G y``, the mixed
-    problem ``R_SD v = [F; 0; −S]`` becomes one linear solve for the far-field strengths y (11N):
-    ``y_V + (L J G y)_V = [F; 0]`` (force given, torque free) and ``(G y)_E = E∞`` (rigid beads), and
-    ``V = (G y)_V``. One 11N solve instead of the 11N and 6N inverses of `sd_mobility_and_ambient`, with
-    the same result to round-off: what the integrator's stage evaluations use.
-    """
+def _sd_system(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """The mixed problem's matrix (11N, 11N), the grand mobility G (11N, 11N) and E∞ (5N,) (`sd_velocity`)."""
     n = pos.shape[0]
     g = grand_mobility(pos, walls, h)
     lmat = sd_lubrication(pos, walls, h)
     einf = bead_ambient_strain(pos, flow)
     nt = 11 * n
     a = np.empty((nt, nt))
-    b = np.zeros(nt)
     lv = np.empty((6 * n, nt))
     for i in range(n):
         for k in range(6):
@@ -340,10 +368,28 @@ def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow:
         for k in range(6):
             a[11 * i + k] = p[6 * i + k]
             a[11 * i + k, 11 * i + k] += 1.0
+        for k in range(6, 11):
+            a[11 * i + k] = g[11 * i + k]
+    return a, g, einf
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """Bead velocities (N, 3) at the ``sd`` level under forces (N, 3), without forming the mobility.
+
+    With ``R_SD = J G⁻¹ J + L`` (J negates strain components) and ``v = [V; −E∞] = J G y``, the mixed
+    problem ``R_SD v = [F; 0; −S]`` becomes one linear solve for the far-field strengths y (11N):
+    ``y_V + (L J G y)_V = [F; 0]`` (force given, torque free) and ``(G y)_E = E∞`` (rigid beads), and
+    ``V = (G y)_V``. One 11N solve instead of the 11N and 6N inverses of `sd_mobility_from_resistance`, with
+    the same result to round-off: what the integrator's stage evaluations use.
+    """
+    n = pos.shape[0]
+    a, g, einf = _sd_system(pos, walls, h, flow)
+    b = np.zeros(11 * n)
+    for i in range(n):
         for k in range(3):
             b[11 * i + k] = force[i, k]
         for k in range(6, 11):
-            a[11 * i + k] = g[11 * i + k]
             b[11 * i + k] = einf[5 * i + k - 6]
     y = np.linalg.solve(a, b)
     v = g @ y

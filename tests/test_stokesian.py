@@ -147,9 +147,10 @@ def test_sd_mobility_is_continuous_where_the_pair_series_hands_over_to_direct_in
 
 @pytest.mark.parametrize("walls", [True, False])
 def test_sd_velocity_from_one_solve_equals_mobility_times_force(walls):
-    """`stokesian.sd_velocity` (one mixed solve, the integrator's stages) = U_amb + M F of the SD mobility,
-    for bent fibers near a wall, overlapping neighbours and a bead within lubrication range of the wall."""
-    from fibersim.stokesian import sd_velocity
+    """`stokesian.sd_velocity` (one mixed solve, the integrator's stages) = U_amb + M F of the SD mobility, and
+    that mobility (one LU, the Jacobian's) = the direct one from R_SD, for bent fibers near a wall, overlapping
+    neighbours and a bead within lubrication range of the wall."""
+    from fibersim.stokesian import sd_mobility_from_resistance, sd_velocity
 
     rng = np.random.default_rng(11)
     flow = poiseuille(50.0).coefficients
@@ -165,3 +166,7 @@ def test_sd_velocity_from_one_solve_equals_mobility_times_force(walls):
         # both are exact up to round-off amplified by the mobility's conditioning (~1e6: gaps of 0.01 d)
         tol = 1e-15 * np.linalg.cond(mob) * np.abs(expected).max()
         np.testing.assert_allclose(sd_velocity(pos, force, walls, 50.0, flow), expected, rtol=0, atol=tol)
+        # and the one-LU mobility is the direct one (R_SD formed, R_VV inverted)
+        mob_ref, u_ref = sd_mobility_from_resistance(pos, walls, 50.0, flow)
+        np.testing.assert_allclose(mob, mob_ref, rtol=0, atol=1e-15 * np.linalg.cond(mob) * np.abs(mob_ref).max())
+        np.testing.assert_allclose(u_amb, u_ref, rtol=0, atol=1e-15 * np.linalg.cond(mob) * np.abs(u_ref).max())
