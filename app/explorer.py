@@ -18,42 +18,39 @@
 * `close` (called when the browser session is destroyed) stops both.
 
 No physics lives here: everything is computed by ``fibersim``. The frame clock (period, compute budgets,
-the process-wide governor) is in `app.frames`, the layout in `app.layout`, the readout table in `app.readout`,
-the plots in `app.plots` and the simulation side (one `runner.Run` per fiber) in `app.runner`.
+the process-wide governor) is in `app.frames`, the layout in `app.layout`, the readout in `app.readout`, the
+streams' payloads in `app.payloads`, the document batching in `app.document`, the plots in `app.plots` and
+the simulation side (one `runner.Run` per fiber, its NetCDF export) in `app.runner`.
 """
 
 from __future__ import annotations
 
 import io
 import os
-import tempfile
 import threading
 import time
 import traceback
 from collections import deque
-from contextlib import contextmanager
 
 import holoviews as hv
 import numpy as np
 import panel as pn
 import param
-from bokeh.server.callbacks import PeriodicCallback as BokehPeriodicCallback
 
 import fibersim as fs
-from fibersim.observables import curvature, distance_to_wall, shear_to_bending
+from fibersim.observables import curvature, distance_to_wall
 from fibersim.units import HYDRO_LEVELS, PhysicalScale
 
-from . import layout, readout, tables
+from . import document, layout, readout, tables
 from .frames import FRAME_MS, GOVERNOR, LIVE, MAX_COMPUTE_S, MIN_COMPUTE_S, SESSIONS_SHARE, SessionTick, nice_step
+from .payloads import TRACE_LENGTH, fiber_payload, flip_payload, trace_buffer
 from .presets import CUSTOM, PRESET_KEYS, PRESETS
 from .runner import Run, warm_up
 
 hv.extension("bokeh", logo=False)
 
-#: samples kept in each trace buffer (2 per frame: 100 s of play)
-TRACE_LENGTH = 4000
-#: flips kept for the plots (a whole migration has a few hundred)
-MAX_FLIPS = 5000
+__all__ = ["MODEL_KEYS", "TRACE_LENGTH", "URL_PARAMETERS", "Explorer"]
+
 #: the controls that restart the fiber
 MODEL_KEYS = ("N", "A", "z0", "walls", "hydrodynamics", "tilt", "side_by_side")
 #: least time between two refreshes of a secondary plot (s); the shape is drawn every frame
@@ -104,7 +101,7 @@ class Explorer(pn.viewable.Viewer):
         self._callback = None
         self._view = None
         self._doc = None  # the Bokeh Document showing the explorer, once there is one
-        self._models_added = False
+        self._batch = document.FrameBatch()
         self._last_draw = None
         self._last_tick = None
         self._was_ready = True
@@ -122,8 +119,8 @@ class Explorer(pn.viewable.Viewer):
         self._shape = [pipe(data=self._fiber_data(None, s)) for s in range(2)]  # every frame
         self._where = [pipe(data=self._fiber_data(None, s)) for s in range(2)]  # the channel view
         self._live = [pipe(data=self._fiber_data(None, s)) for s in range(2)]  # the Γ diagram's star
-        self._zm = [self._buffer("z_m") for _ in range(2)]
-        self._kappa = [self._buffer("kappa") for _ in range(2)]
+        self._zm = [trace_buffer("z_m") for _ in range(2)]
+        self._kappa = [trace_buffer("kappa") for _ in range(2)]
         self._flips_zm = [pipe(data=self._flip_data(None, [])) for _ in range(2)]
         self._flips_tau = [pipe(data=self._flip_data(None, [])) for _ in range(2)]
         self._flips_trail = [pipe(data=self._flip_data(None, [])) for _ in range(2)]
@@ -146,10 +143,6 @@ class Explorer(pn.viewable.Viewer):
             self._on_preset(None)
         else:
             self.restart()
-
-    @staticmethod
-    def _buffer(name: str) -> hv.streams.Buffer:
-        return hv.streams.Buffer({"t": np.empty(0), name: np.empty(0)}, length=TRACE_LENGTH, index=False)
 
     @staticmethod
     def _empty_pending() -> dict:
@@ -396,25 +389,12 @@ class Explorer(pn.viewable.Viewer):
                 self._go.set()
 
     def _ready(self) -> bool:
-        """Whether stream updates reach the page now: always, except in a served session whose client has
-        not (yet) sent Panel's page-loaded event — until then HoloViews defers every refresh to a next-tick
-        callback that re-schedules itself (forever, for a client that is not a browser)."""
-        doc = self._doc
-        if doc is None or doc.session_context is None or getattr(doc.session_context, "session", None) is None:
-            return True
-        return bool(pn.state._connected.get(doc))
+        """Whether stream updates reach the page now (`document.page_ready`)."""
+        return document.page_ready(self._doc)
 
     def _backlog(self) -> int:
-        """Callbacks waiting on the served document's event loop (deferred HoloViews refreshes, mostly).
-
-        HoloViews defers a refresh to a next-tick callback when the document is not ready for
-        direct updates (a client that has not finished loading the page, or that is not a browser);
-        drawing on top of those would pile them up faster than they run.
-        """
-        doc = self._doc
-        if doc is None or doc.session_context is None:
-            return 0
-        return sum(1 for cb in doc.session_callbacks if not isinstance(cb, BokehPeriodicCallback))
+        """Callbacks waiting on the served document's event loop (`document.backlog`)."""
+        return document.backlog(self._doc)
 
     def advance_frame(self, full: bool = False) -> None:
         """Compute and draw one frame in the calling thread (tests, benchmarks, scripts)."""
@@ -423,40 +403,13 @@ class Explorer(pn.viewable.Viewer):
         with self._batched(skip_recompute=not full):
             self.draw(full=full)
 
-    @contextmanager
     def _batched(self, skip_recompute: bool):
-        """One frame's stream updates as one batch: a single websocket message, and no model-graph recompute.
-
-        Every HoloViews refresh runs inside ``doc.models.freeze()``, and Bokeh recomputes the whole
-        document's model graph (about 60 ms of CPU for this page's ~670 models) whenever the outermost
-        freeze ends. A frame only changes data and ranges of existing models, so while playing we
-        hold the freeze count up and drop it again without that recompute; any full draw (pausing,
-        resetting) goes through the normal path and recomputes once.
-        """
-        doc = self._doc
-        models = getattr(doc, "models", None) if doc is not None else None
-        if models is None:
-            yield
-            return
-        served = doc.session_context is not None
-        if skip_recompute:
-            models._push_freeze()
-        try:
-            if served:
-                with pn.io.hold(doc, policy="combine"):
-                    yield
-            else:
-                yield
-        finally:
-            if skip_recompute and not self._models_added:
-                models._freeze_count -= 1  # deliberately without Bokeh's _pop_freeze() recompute
-            elif skip_recompute:
-                self._models_added = False
-                models._pop_freeze()  # a hook added models (new shipped curves): recompute once
+        """One frame's stream updates as one batch (`document.FrameBatch`)."""
+        return self._batch(self._doc, skip_recompute)
 
     def _new_models(self) -> None:
         """Called by a plot hook that added Bokeh models during a frame."""
-        self._models_added = True
+        self._batch.models_added()
 
     # ------------------------------------------------------------------ drawing
     def draw(self, full: bool = True, paused: bool = False) -> bool:
@@ -494,7 +447,7 @@ class Explorer(pn.viewable.Viewer):
                 self._flip_payload[slot] = self._flip_data(run, run.flips(n_flips))
                 self._dirty.update({("flips_zm", slot), ("flips_tau", slot), ("flips_trail", slot)})
             if (event is not None or error is not None) and not self._errors[slot]:
-                self._errors[slot] = self._event_message(run, event, error)
+                self._errors[slot] = readout.event_message(run, event, error)
                 self._update_alert()
                 full = True
         now = time.perf_counter()
@@ -549,57 +502,18 @@ class Explorer(pn.viewable.Viewer):
         else:
             getattr(self, "_" + name)[slot].send(self._flip_payload[slot])
 
-    def _event_message(self, run: Run, event, error) -> str:
-        if error is not None:
-            return (
-                f"**The {run.label} run stopped: {type(error).__name__}.** {error}. "
-                "Press Reset, or change the parameters (a stiffer fiber, another start)."
-            )
-        level = run.model.hydrodynamics
-        why = (
-            f"At the `{level}` level nothing keeps a bead off the wall"
-            + (" (the `sd` level's lubrication does). " if "sd" in HYDRO_LEVELS else ". ")
-            if level in ("none", "rpy", "fts")
-            else ""
-        )
-        return (
-            f"**The {run.label} run stopped: {event}.** {why}Start the fiber further from the wall "
-            "(larger `z0`) or make it stiffer, then press Reset."
-        )
-
     def _update_alert(self) -> None:
         msgs = [m for m in self._errors if m]
         self._alert.object = "\n\n".join(msgs)
         self._alert.alert_type = "warning" if all("wall contact" in m for m in msgs) else "danger"
         self._alert.visible = bool(msgs)
 
-    # -- stream payloads: plain dicts of arrays; the DynamicMaps in plots.py turn them into elements
+    # -- stream payloads (`app.payloads`); the DynamicMaps in plots.py turn them into elements
     def _fiber_data(self, run: Run | None, slot: int, pos=None) -> dict:
-        if run is None:
-            return {"x": np.empty(0), "z": np.empty(0), "z_m": None, "walls": self.slot_walls(slot), "z0": 10.0}
-        if pos is None:
-            pos = run.snapshot[1]
-        pos = np.asarray(pos, dtype=float)
-        return {
-            "x": pos[:, 0] - pos[:, 0].mean(),
-            "z": pos[:, 2].copy(),
-            "z_m": float(distance_to_wall(pos, self.h)),
-            "walls": run.walls,
-            "A": run.model.A,
-        }
+        return fiber_payload(run, self.slot_walls(slot), self.h, pos)
 
     def _flip_data(self, run: Run | None, flips: list) -> dict:
-        flips = flips[-MAX_FLIPS:]
-        t_f = np.array([f.time for f in flips], dtype=float)
-        z_f = np.array([f.z_f for f in flips], dtype=float)
-        tau = np.diff(t_f)
-        return {
-            "t_f": t_f,
-            "z_f": z_f,
-            "z_tau": z_f[1:],
-            "inv_tau": 1.0 / tau if len(tau) else np.empty(0),
-            "A": run.model.A if run is not None else self.A,
-        }
+        return flip_payload(run, flips, self.A)
 
     def _model_data(self) -> dict:
         return {
@@ -621,34 +535,13 @@ class Explorer(pn.viewable.Viewer):
         )
 
     def readout_values(self, slot: int = 0) -> dict:
-        """The readout quantities of one fiber, reduced and physical; None where not defined yet."""
+        """The readout quantities of one fiber, reduced and physical (`readout.readout_values`); {} without it."""
         run = self._runs[slot]
         if run is None:
             return {}
-        t, pos, n_flips, event, error = run.snapshot
-        pos = np.asarray(pos)
-        flips = run.flips(n_flips)
-        z_m = float(distance_to_wall(pos, self.h))
-        gamma = float(shear_to_bending(flips[-1].z_f if flips else z_m, run.model.A, self.h))
-        tau = flips[-1].time - flips[-2].time if len(flips) >= 2 else None
-        scale = self._scale()
-        return {
-            "system": run.label,
-            "t": float(t),
-            "z_m": z_m,
-            "gamma": gamma,
-            "flips": len(flips),
-            "z_f": flips[-1].z_f if flips else None,
-            "tau": tau,
-            "mode": self.mode_estimate(gamma, run.walls),
-            "beads": len(self._shape[slot].data["x"]),
-            "speed": run.achieved * (self.fps or 1000.0 / FRAME_MS) if self.playing else None,
-            "t_s": scale.to_seconds(t),
-            "z_m_um": scale.to_micrometres(z_m),
-            "tau_s": scale.to_seconds(tau) if tau is not None else None,
-            "x_mm": scale.to_micrometres(float(pos[:, 0].mean())) / 1000.0,
-            "stopped": run.done,
-        }
+        speed = run.achieved * (self.fps or 1000.0 / FRAME_MS) if self.playing else None
+        thresholds = (self.planes.gamma0, self.planes.gamma1)
+        return readout.readout_values(run, self.h, self._scale(), thresholds, len(self._shape[slot].data["x"]), speed)
 
     @property
     def fps(self) -> float | None:
@@ -664,20 +557,11 @@ class Explorer(pn.viewable.Viewer):
 
     # ------------------------------------------------------------------ export
     def netcdf_bytes(self, slot: int = 0) -> io.BytesIO:
-        """The trajectory of one fiber so far, as NetCDF bytes in fibersim's format."""
+        """The trajectory of one fiber so far, as NetCDF bytes in fibersim's format (`runner.Run.netcdf_bytes`)."""
         run = self._runs[slot]
         if run is None:
             raise ValueError("no fiber to export: fix the input first")
-        ds = run.dataset()
-        fd, tmp = tempfile.mkstemp(suffix=".nc")
-        os.close(fd)
-        try:
-            fs.save(ds, tmp)
-            with open(tmp, "rb") as f:
-                return io.BytesIO(f.read())
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        return run.netcdf_bytes()
 
     def filename(self, slot: int = 0) -> str:
         """Name of the NetCDF download for ``slot``."""

@@ -1,14 +1,18 @@
-"""The explorer's readout: each fiber's numbers, reduced and physical, as an HTML table (no physics: the values
-come from `Explorer.readout_values`, the mode thresholds from the shipped tables)."""
+"""The explorer's readout: each fiber's numbers, reduced and physical (`readout_values`), as an HTML table,
+and the alert text of a stopped run (no physics: the observables come from `fibersim.observables`, the mode
+thresholds from the shipped tables)."""
 
 from __future__ import annotations
 
 import math
 
-from fibersim.units import PhysicalScale
+import numpy as np
+
+from fibersim.observables import distance_to_wall, shear_to_bending
+from fibersim.units import HYDRO_LEVELS, PhysicalScale
 
 from .plots import SLOT_COLOURS
-from .runner import fmt
+from .runner import Run, fmt
 
 #: the readout's rows: label, reduced value, physical value (each from one fiber's `readout_values`)
 ROWS = (
@@ -60,4 +64,54 @@ def readout_html(cols: list[dict], state: str, fps: float | None, frames_drawn: 
         f' (<span class="fs-frames">{frames_drawn}</span> drawn)'
         f" · here 1 d = {fmt(scale.to_micrometres(1.0), 3, 'µm')}, t0 = {fmt(scale.to_seconds(1.0) * 1e3, 3, 'ms')}"
         "</div>"
+    )
+
+
+def readout_values(
+    run: Run, h: float, scale: PhysicalScale, thresholds: tuple[float, float], beads: int, speed: float | None
+) -> dict:
+    """One fiber's readout quantities, reduced and physical (None where not defined yet): ``thresholds`` are
+    (Γ0, Γ1) for the mode, ``beads`` the beads drawn, ``speed`` the simulated t0/s reached (None when paused)."""
+    t, pos, n_flips, event, error = run.snapshot
+    pos = np.asarray(pos)
+    flips = run.flips(n_flips)
+    z_m = float(distance_to_wall(pos, h))
+    gamma = float(shear_to_bending(flips[-1].z_f if flips else z_m, run.model.A, h))
+    tau = flips[-1].time - flips[-2].time if len(flips) >= 2 else None
+    return {
+        "system": run.label,
+        "t": float(t),
+        "z_m": z_m,
+        "gamma": gamma,
+        "flips": len(flips),
+        "z_f": flips[-1].z_f if flips else None,
+        "tau": tau,
+        "mode": mode_name(gamma, run.walls, *thresholds),
+        "beads": beads,
+        "speed": speed,
+        "t_s": scale.to_seconds(t),
+        "z_m_um": scale.to_micrometres(z_m),
+        "tau_s": scale.to_seconds(tau) if tau is not None else None,
+        "x_mm": scale.to_micrometres(float(pos[:, 0].mean())) / 1000.0,
+        "stopped": run.done,
+    }
+
+
+def event_message(run: Run, event, error) -> str:
+    """The alert for a run that stopped: on an ``error`` (an exception), or at a named ``event`` (wall contact)."""
+    if error is not None:
+        return (
+            f"**The {run.label} run stopped: {type(error).__name__}.** {error}. "
+            "Press Reset, or change the parameters (a stiffer fiber, another start)."
+        )
+    level = run.model.hydrodynamics
+    why = (
+        f"At the `{level}` level nothing keeps a bead off the wall"
+        + (" (the `sd` level's lubrication does). " if "sd" in HYDRO_LEVELS else ". ")
+        if level in ("none", "rpy", "fts")
+        else ""
+    )
+    return (
+        f"**The {run.label} run stopped: {event}.** {why}Start the fiber further from the wall "
+        "(larger `z0`) or make it stiffer, then press Reset."
     )

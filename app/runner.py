@@ -9,10 +9,12 @@ frame, the export history is thinned when it fills.
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -159,3 +161,16 @@ class Run:
             ds = to_dataset(self.sim, self.hist_t.copy(), self.hist_p.copy(), error=self.error)
         ds.attrs["app_note"] = f"recorded by the fibersim app: at most {HISTORY_LENGTH} samples, older ones thinned"
         return ds
+
+    def netcdf_bytes(self) -> io.BytesIO:
+        """The trajectory so far (`dataset`) as NetCDF bytes in fibersim's format (the app's download)."""
+        ds = self.dataset()
+        fd, tmp = tempfile.mkstemp(suffix=".nc")
+        os.close(fd)
+        try:
+            fs.save(ds, tmp)
+            with open(tmp, "rb") as f:
+                return io.BytesIO(f.read())
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
