@@ -151,7 +151,10 @@ def _cmd_zc(args: argparse.Namespace) -> int:
     for p in sorted(result.planes, key=lambda p: -p.z_c):
         mode = "" if p.mode is None else f"mode {p.mode}" + (f", period {p.period} flips" if p.period > 1 else "")
         extra = f"  Γ = {p.gamma:.1f}  {mode}" if p.stability == "stable" else ""
-        print(f"  {p.stability:>8}  z_c = {p.z_c:.3f} ± {p.error:.3f}{extra}" + (f"  ({p.note})" if p.note else ""))
+        notes = [p.note] if p.note else []
+        if p.rescued:
+            notes.append("one of a close pair the map alone would cancel, confirmed: its runs are irregular")
+        print(f"  {p.stability:>8}  z_c = {p.z_c:.3f} ± {p.error:.3f}{extra}" + "".join(f"  ({n})" for n in notes))
     print(f"{len(result.runs)} runs, {result.sim_time:.0f} t0 simulated in {result.wall_s:.1f} s")
     return 0
 

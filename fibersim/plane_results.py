@@ -31,6 +31,9 @@ class Plane:
     period: int = 1  #: flips after which the tumbling repeats (`tumbling_period`; 1: every flip alike or irregular)
     runs: list = field(default_factory=list)
     note: str = ""
+    #: one of a stable/unstable pair closer than the budget's min_bracket, kept (not cancelled as a blip of the
+    #: map) because the runs around it tumble irregularly and its confirmation stayed in its bracket
+    rescued: bool = False
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -10,7 +10,10 @@ Method
    fixed points of the map; each bracket is narrowed by runs started at the
    linearly interpolated zero (regula falsi). A zero where ``D`` goes from
    positive (below) to negative (above) is a *stable* plane, the opposite an
-   *unstable* one (a separatrix).
+   *unstable* one (a separatrix). A stable and an unstable zero closer than
+   ``min_bracket`` cancel as a blip of the map, unless the runs around the
+   stable one tumble irregularly: that pair is confirmed, and kept (``rescued``)
+   if its sides stay in its bracket and away from the other stable planes.
 3. **Confirmation.** Each stable plane is approached from both sides by
    continuing the runs at the two ends of its bracket, in rounds, until the
    increasing and the decreasing ``z_f`` curves are closer than the budget's
@@ -84,13 +87,13 @@ __all__ = [  # the finder's public names, including those of its parts (plane_ru
 # the map's zeros
 
 
-def find_zeros(z: Sequence[float], d: Sequence[float], merge: float = 0.0) -> list[dict]:
+def find_zeros(z: Sequence[float], d: Sequence[float], merge: float = 0.0, cancelled: list | None = None) -> list[dict]:
     """Zeros of a sampled drift ``d(z)`` by linear interpolation between sign changes.
 
     Returns dicts ``{z, stability, lo, hi}`` ('stable' where d goes from > 0 to
     < 0 with increasing z, 'unstable' otherwise), ``lo, hi`` the bracketing
     samples. A stable and an unstable zero closer than ``merge`` cancel (a
-    noise blip of the map).
+    noise blip of the map); each such pair is appended to ``cancelled`` when given.
     """
     z = np.asarray(z, dtype=float)
     d = np.asarray(d, dtype=float)
@@ -111,6 +114,8 @@ def find_zeros(z: Sequence[float], d: Sequence[float], merge: float = 0.0) -> li
             changed = False
             for j in range(len(zeros) - 1):
                 if zeros[j + 1]["z"] - zeros[j]["z"] < merge and zeros[j]["stability"] != zeros[j + 1]["stability"]:
+                    if cancelled is not None:
+                        cancelled.append(zeros[j : j + 2])
                     del zeros[j : j + 2]
                     changed = True
                     break
@@ -219,8 +224,18 @@ def plane_finder(
             break
         absorb((yield specs))
     pts = map_points()
-    zeros = find_zeros([p[0] for p in pts], [p[1] for p in pts], merge=b.min_bracket)
+    cancelled: list[list[dict]] = []
+    zeros = find_zeros([p[0] for p in pts], [p[1] for p in pts], merge=b.min_bracket, cancelled=cancelled)
     by_z = {p[0]: p[2] for p in pts}
+    # a close stable/unstable pair whose stable zero lies between irregular runs is not taken for a blip: there
+    # the map's drift is noisy and an irregular attractor can sit closer to its separatrix than min_bracket;
+    # its confirmation decides (below: kept if it stays in its bracket)
+    for k, pair in enumerate(cancelled):
+        stable_zero = next(zr for zr in pair if zr["stability"] == "stable")
+        if all(_irregular_chain(chains[by_z[stable_zero[end]]]) for end in ("lo", "hi")):
+            zeros += [{**zr, "pair": k} for zr in pair]
+    zeros.sort(key=lambda zr: zr["z"])
+    pairs: dict[int, list[tuple[Plane, dict]]] = {}  # the rescued pairs' planes and zeros
 
     # 3. confirmation (and the mode check) for every stable zero
     planes: list[Plane] = []
@@ -235,9 +250,13 @@ def plane_finder(
                     zr["z"], (zr["hi"] - zr["lo"]) / 2, "unstable", None, gamma, runs=[by_z[zr["lo"]], by_z[zr["hi"]]]
                 )
             )
+            if "pair" in zr:
+                pairs.setdefault(zr["pair"], []).append((planes[-1], zr))
             continue
         plane = Plane(zr["z"], (zr["hi"] - zr["lo"]) / 2, "stable", None, gamma)
         planes.append(plane)
+        if "pair" in zr:
+            pairs.setdefault(zr["pair"], []).append((plane, zr))
         sides = []
         for zend in (zr["lo"], zr["hi"]):
             ch = chains[by_z[zend]]
@@ -274,6 +293,7 @@ def plane_finder(
             absorb((yield batch))
     for plane, a, c in confirm:
         _finish_plane(plane, a, c, b, h, A)
+    planes = _confirmed_pairs(planes, pairs, b.min_bracket)
     for plane, c1, c2 in checks:
         d1, d2 = c1.drift_point(), c2.drift_point()
         out1 = c1.last.event == "out"
@@ -314,6 +334,31 @@ def plane_finder(
         settings=run_settings(b, h=h, k=k, l0=l0, rtol=rtol, atol=atol),
         map_range=None if map_range is None else (lo, hi),
     )  # fmt: skip
+
+
+def _confirmed_pairs(planes: list[Plane], pairs: dict, min_bracket: float) -> list[Plane]:
+    """The planes without the rescued close pairs that were a blip of the map after all: those whose stable
+    plane's sides left its bracket (by more than ``min_bracket``), or reached a stable plane found without
+    rescue (within ``min_bracket``: the same attractor twice). The pairs kept are marked ``rescued``."""
+    others = [
+        p for p in planes if p.stability == "stable" and all(p is not q for pair in pairs.values() for q, _ in pair)
+    ]
+    for pair in pairs.values():
+        plane, zr = next((p, zr) for p, zr in pair if p.stability == "stable")
+        inside = zr["lo"] - min_bracket <= plane.z_c <= zr["hi"] + min_bracket
+        twice = any(abs(plane.z_c - q.z_c) < min_bracket for q in others)
+        if inside and not twice:
+            for p, _ in pair:
+                p.rescued = True
+        else:
+            planes = [p for p in planes if all(p is not q for q, _ in pair)]
+    return planes
+
+
+def _irregular_chain(ch: Chain) -> bool:
+    """Whether a chain's flips are irregular tumbling (index above `IRREGULARITY_THRESHOLD`, no period)."""
+    irr = irregularity(ch.series("t_f"), ch.series("z_f"), ch.series("kappa_f"))
+    return irr["period"] == 1 and irr["index"] > IRREGULARITY_THRESHOLD
 
 
 def _unique_segments(chains: list[Chain]) -> list[RunResult]:

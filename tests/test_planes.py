@@ -54,8 +54,10 @@ def test_find_zeros_classifies_stability():
     d = np.array([0.1, 0.05, -0.001, 0.002, -0.05, -0.1])
     zs = np.array([1.0, 2.0, 3.0, 3.1, 4.0, 5.0])
     assert len(find_zeros(zs, d)) == 3
-    merged = find_zeros(zs, d, merge=0.3)
+    cancelled = []
+    merged = find_zeros(zs, d, merge=0.3, cancelled=cancelled)
     assert len(merged) == 1 and merged[0]["stability"] == "stable"
+    assert [[r["stability"] for r in pair] for pair in cancelled] == [["stable", "unstable"]]
 
 
 def test_finder_on_synthetic_map_finds_both_stable_planes():
@@ -412,3 +414,37 @@ def test_an_irregular_planes_sides_are_long_window_means():
         errors.append(p.z_c - 10.4)
     rms = float(np.sqrt(np.mean(np.square(errors))))
     assert rms < 0.09, rms  # the last flips alone: ≈ 0.13 (two samples of the attractor)
+
+
+def _attractor_by_its_separatrix(z: float) -> float:
+    """Drift per flip of a period-4-like plane at 9.45, a separatrix at 10.2 and an attractor at 10.4."""
+    return -0.02 * (z - 9.45) * (z - 10.2) * (z - 10.4)
+
+
+def test_an_irregular_plane_next_to_its_separatrix_is_not_cancelled_as_a_blip():
+    """At sd's lower A = 0.05 cell the irregular plane (10.4) lies 0.2 above its separatrix, closer than the
+    map's min_bracket (0.3): between irregular runs such a pair is confirmed, not cancelled as a blip; between
+    regular runs it still cancels (the map cannot tell the two apart there, and noise blips are the commoner)."""
+    irregular = accumulation_planes(
+        10, 0.05, runner=SyntheticMap(_attractor_by_its_separatrix, noise=0.3), map_range=(8.5, 12.0)
+    )
+    stable = [p for p in irregular.stable if abs(p.z_c - 10.4) < 0.1]
+    unstable = [p for p in irregular.planes if p.stability == "unstable" and abs(p.z_c - 10.2) < 0.1]
+    assert len(stable) == 1 and stable[0].mode == 3 and stable[0].rescued
+    assert len(unstable) == 1 and unstable[0].rescued
+    assert any(abs(p.z_c - 9.45) < 0.1 and not p.rescued for p in irregular.stable)
+    regular = accumulation_planes(10, 0.05, runner=SyntheticMap(_attractor_by_its_separatrix), map_range=(8.5, 12.0))
+    assert [round(p.z_c, 1) for p in regular.planes] == [9.4]
+
+
+def test_a_blip_next_to_a_plane_stays_cancelled_on_an_irregular_map():
+    """One plane (9.45) and a noisy irregular map: the close pairs a blip makes next to it are confirmed, reach
+    that plane and are dropped; no rescued plane comes out within min_bracket of another stable plane."""
+    min_bracket, rescued = BUDGETS["standard"].min_bracket, 0
+    for seed in range(20):
+        runner = SyntheticMap(lambda z: -0.03 * (z - 9.45), noise=0.3, z_noise=0.05, z_corr=0.5, seed=seed)
+        stable = accumulation_planes(10, 0.05, runner=runner, map_range=(8.5, 12.0)).stable
+        for p in (p for p in stable if p.rescued):
+            rescued += 1
+            assert all(abs(q.z_c - p.z_c) >= min_bracket for q in stable if q is not p), (seed, p.z_c)
+    assert rescued == 0  # every rescue here was a blip (4 of the 20 seeds make one next to the plane)
