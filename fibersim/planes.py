@@ -74,12 +74,20 @@ from .units import BEAD_RADIUS
 #: at the sd lower A = 0.05 plane), so that the means of fewer flips differ by more than a tolerance
 IRREGULAR_WINDOW = 40
 
+
+def irregular_window(b: Budget) -> int:
+    """Flips each irregular side's mean needs before its plane is settled: `IRREGULAR_WINDOW` at the standard
+    budget's tol, times (standard tol / tol)² for a tighter one (the mean's error falls as 1/√flips), so the
+    ``full`` budget (tol 0.02: 250) runs an irregular plane's sides to the end of its rounds."""
+    return math.ceil(IRREGULAR_WINDOW * max(1.0, (BUDGETS["standard"].tol / b.tol) ** 2))
+
+
 __all__ = [  # the finder's public names, including those of its parts (plane_runs, plane_results, tumbling)
     "BUDGETS", "FINDER_DEFAULTS", "IRREGULAR_WINDOW", "IRREGULARITY_DZ", "IRREGULARITY_THRESHOLD", "KAPPA_FLOOR",
     "MAX_MAP_FLIPS", "MAX_PERIOD", "PERIOD_TOL", "SETTINGS_KEYS", "Z_OUT", "Budget", "Chain", "Plane", "PlanesResult",
     "RunResult", "RunSpec", "SyntheticMap", "accumulation_planes", "check_map_range", "drive", "estimate_thresholds",
-    "execute_run", "find_zeros", "flip_time", "get_budget", "irregularity", "oscillation_amplitude",
-    "plane_finder", "run_settings", "settings_of", "tumbling_period", "z_range",
+    "execute_run", "find_zeros", "flip_time", "get_budget", "irregular_window", "irregularity",
+    "oscillation_amplitude", "plane_finder", "run_settings", "settings_of", "tumbling_period", "z_range",
 ]  # fmt: skip
 
 
@@ -398,7 +406,7 @@ def _side_end(ch: Chain, b: Budget, drop: int = 0) -> float | None:
 def _settled(a: Chain, c: Chain, b: Budget) -> bool:
     """Both sides within ``tol`` of each other, neither (unless irregular) having moved away from the other by more
     than tol/2 in its last round: two sides drifting the same way can pass close by each other off the plane.
-    An irregular side's mean must average at least `IRREGULAR_WINDOW` flips first."""
+    An irregular side's mean must average at least `irregular_window` flips first."""
     sides = [_side(ch, b) for ch in (a, c)]
     if None in sides:
         return False
@@ -408,7 +416,7 @@ def _settled(a: Chain, c: Chain, b: Budget) -> bool:
     away = (-1.0, 1.0) if ends[0] <= ends[1] else (1.0, -1.0)  # moving away: the lower side down, the upper up
     for ch, (end, window, irregular), sign in zip((a, c), sides, away, strict=True):
         if irregular:
-            if window < IRREGULAR_WINDOW:
+            if window < irregular_window(b):
                 return False
             continue
         if len(ch.series("z_f")) <= b.round_flips:

@@ -448,3 +448,23 @@ def test_a_blip_next_to_a_plane_stays_cancelled_on_an_irregular_map():
             rescued += 1
             assert all(abs(q.z_c - p.z_c) >= min_bracket for q in stable if q is not p), (seed, p.z_c)
     assert rescued == 0  # every rescue here was a blip (4 of the 20 seeds make one next to the plane)
+
+
+def test_the_full_budget_runs_an_irregular_planes_sides_to_the_end_of_its_rounds():
+    """With a tighter tol the sides' means need more flips (their error falls as 1/√flips): under ``full``
+    (tol 0.02) an irregular plane's sides run all 10 rounds, and its rms error over seeds falls below the
+    standard budget's; stopping when two 40-flip means agree (the standard rule) gives ≈ 0.060 here."""
+    from fibersim.planes import irregular_window
+
+    assert irregular_window(BUDGETS["standard"]) == 40 and irregular_window(BUDGETS["full"]) == 250
+    errors = []
+    for seed in range(30):
+        runner = SyntheticMap(lambda z: -0.1 * (z - 10.4), noise=0.3, z_noise=0.18, z_corr=0.9, seed=seed)
+        result = accumulation_planes(10, 0.05, runner=runner, map_range=(8.5, 12.0), budget="full")
+        (p,) = result.stable
+        assert p.mode == 3 and not p.converged
+        sides = [r["n_flips"] for r in result.runs if r["purpose"] == "confirm"]
+        assert min(sides) >= BUDGETS["full"].round_flips * BUDGETS["full"].max_rounds
+        errors.append(p.z_c - 10.4)
+    rms = float(np.sqrt(np.mean(np.square(errors))))
+    assert rms < 0.052, rms  # 0.044; the standard budget gives 0.075
