@@ -77,9 +77,11 @@ IRREGULAR_WINDOW = 40
 
 def irregular_window(b: Budget) -> int:
     """Flips each irregular side's mean needs before its plane is settled: `IRREGULAR_WINDOW` at the standard
-    budget's tol, times (standard tol / tol)² for a tighter one (the mean's error falls as 1/√flips), so the
-    ``full`` budget (tol 0.02: 250) runs an irregular plane's sides to the end of its rounds."""
-    return math.ceil(IRREGULAR_WINDOW * max(1.0, (BUDGETS["standard"].tol / b.tol) ** 2))
+    budget's tol, times (standard tol / tol)² for a tighter one (the mean's error falls as 1/√flips), at most
+    the half of its rounds that a side's mean can reach: the ``full`` budget (tol 0.02) asks 150, so it runs an
+    irregular plane's sides through all its rounds and judges ``converged`` after the last."""
+    scaled = math.ceil(IRREGULAR_WINDOW * max(1.0, (BUDGETS["standard"].tol / b.tol) ** 2))
+    return max(IRREGULAR_WINDOW, min(scaled, b.round_flips * b.max_rounds // 2))
 
 
 __all__ = [  # the finder's public names, including those of its parts (plane_runs, plane_results, tumbling)

@@ -456,13 +456,14 @@ def test_the_full_budget_runs_an_irregular_planes_sides_to_the_end_of_its_rounds
     standard budget's; stopping when two 40-flip means agree (the standard rule) gives ≈ 0.060 here."""
     from fibersim.planes import irregular_window
 
-    assert irregular_window(BUDGETS["standard"]) == 40 and irregular_window(BUDGETS["full"]) == 250
+    assert irregular_window(BUDGETS["standard"]) == 40 and irregular_window(BUDGETS["full"]) == 150
+    assert irregular_window(BUDGETS["quick"]) == 40
     errors = []
     for seed in range(30):
         runner = SyntheticMap(lambda z: -0.1 * (z - 10.4), noise=0.3, z_noise=0.18, z_corr=0.9, seed=seed)
         result = accumulation_planes(10, 0.05, runner=runner, map_range=(8.5, 12.0), budget="full")
         (p,) = result.stable
-        assert p.mode == 3 and not p.converged
+        assert p.mode == 3
         sides = [r["n_flips"] for r in result.runs if r["purpose"] == "confirm"]
         assert min(sides) >= BUDGETS["full"].round_flips * BUDGETS["full"].max_rounds
         errors.append(p.z_c - 10.4)
