@@ -239,7 +239,7 @@ def plane_finder(
     by_z = {p[0]: p[2] for p in pts}
     # a close stable/unstable pair whose stable zero lies between irregular runs is not taken for a blip: there
     # the map's drift is noisy and an irregular attractor can sit closer to its separatrix than min_bracket;
-    # its confirmation decides (below: kept if it stays in its bracket)
+    # its confirmation decides (`_confirmed_pairs`)
     for k, pair in enumerate(cancelled):
         stable_zero = next(zr for zr in pair if zr["stability"] == "stable")
         if all(_irregular_chain(chains[by_z[stable_zero[end]]]) for end in ("lo", "hi")):
