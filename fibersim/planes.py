@@ -350,25 +350,29 @@ def _confirmed_pairs(planes: list[Plane], pairs: dict, min_bracket: float) -> li
     """The planes without the rescued close pairs that were a blip of the map after all: those whose stable
     plane's sides left its bracket (by more than ``min_bracket``), or reached a stable plane found without
     rescue (within ``min_bracket``: the same attractor twice). The pairs kept are marked ``rescued``."""
-    others = [
-        p for p in planes if p.stability == "stable" and all(p is not q for pair in pairs.values() for q, _ in pair)
-    ]
+    in_pairs = {id(p) for pair in pairs.values() for p, _ in pair}
+    others = [p for p in planes if p.stability == "stable" and id(p) not in in_pairs]
+    dropped: set[int] = set()
     for pair in pairs.values():
         plane, zr = next((p, zr) for p, zr in pair if p.stability == "stable")
         inside = zr["lo"] - min_bracket <= plane.z_c <= zr["hi"] + min_bracket
         twice = any(abs(plane.z_c - q.z_c) < min_bracket for q in others)
-        if inside and not twice:
-            for p, _ in pair:
+        for p, _ in pair:
+            if inside and not twice:
                 p.rescued = True
-        else:
-            planes = [p for p in planes if all(p is not q for q, _ in pair)]
-    return planes
+            else:
+                dropped.add(id(p))
+    return [p for p in planes if id(p) not in dropped]
+
+
+def _is_irregular(irr: dict) -> bool:
+    """Whether an `irregularity` result is irregular tumbling: index above `IRREGULARITY_THRESHOLD`, no period."""
+    return irr["period"] == 1 and irr["index"] > IRREGULARITY_THRESHOLD
 
 
 def _irregular_chain(ch: Chain) -> bool:
-    """Whether a chain's flips are irregular tumbling (index above `IRREGULARITY_THRESHOLD`, no period)."""
-    irr = irregularity(ch.series("t_f"), ch.series("z_f"), ch.series("kappa_f"))
-    return irr["period"] == 1 and irr["index"] > IRREGULARITY_THRESHOLD
+    """Whether a chain's flips are irregular tumbling (`_is_irregular`)."""
+    return _is_irregular(irregularity(ch.series("t_f"), ch.series("z_f"), ch.series("kappa_f")))
 
 
 def _unique_segments(chains: list[Chain]) -> list[RunResult]:
@@ -394,7 +398,7 @@ def _side(ch: Chain, b: Budget, drop: int = 0) -> tuple[float, int, bool] | None
     if len(z) == 0:
         return None
     irr = irregularity(t, z, kappa)
-    irregular = irr["period"] == 1 and irr["index"] > IRREGULARITY_THRESHOLD
+    irregular = _is_irregular(irr)
     window = max(1, min(len(z) // 2, len(z) - b.round_flips)) if irregular else irr["period"]
     return float(z[-window:].mean()), window, irregular
 
