@@ -43,7 +43,7 @@ class FiberModel(param.Parameterized):
     hydrodynamics = param.Selector(
         default="fts",
         objects=list(HYDRO_LEVELS),
-        doc="hydrodynamic level: none, rpy, fts, sd (fts + lubrication), mbsd (sd + 12-blob many-body part)",
+        doc="hydrodynamic level: none, rpy, fts, sd (fts + lubrication), mbsd (sd + many-body part of 12-blob shells)",
     )
     ambient = param.Selector(
         default="poiseuille",

@@ -4,8 +4,9 @@
 Each bead of radius a is also a rigid shell of 12 blobs (an icosahedron; `icosphere`) whose pairwise RPY /
 Rotne–Prager–Blake blob mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the beads' higher
 multipoles and their many-body reflections, walls included (Usabiaga et al., CAMCoS 11, 217, 2016). The
-shell's radius is solved so a lone shell has exactly μ0 = 1/(6πηa) (`shell`). The level adds the shells'
-*irreducible many-body part* to ``sd``'s resistance, on the (U, Ω) rows:
+shell's two radii are fitted so a lone shell has a sphere's exact translational and stresslet resistances
+(6πηa, 20πηa³/3), and then its rotational one to 0.1 % (`fit_sphere_shell`; blobs overlap). The level adds
+the shells' *irreducible many-body part* to ``sd``'s resistance, on the (U, Ω) rows:
 
     R_MBSD = R_SD + (R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)]
                   − Σ_pairs [(R_2,mb − R_1,mb ⊕ R_1,mb) − (R_2,ff − R_1,exact ⊕ R_1,exact)]
@@ -17,11 +18,13 @@ Since R_SD = R_ff + L (L: `stokesian.sd_lubrication`), the whole-fiber far field
 ``sd``'s (exact near contact, FTS far field beyond); what changes is the part of three beads and more, and
 of a pair with a wall. For one bead, or beads whose many-body part vanishes, this is ``sd`` exactly.
 
-Resolution: 12 blobs over-resolve the change, so this level's figures are an upper bound of the
-many-body effect. Measured with `scripts/multiblob_reference.py` (42 and 162 blobs, docs/validation.md §3c)
-and `scripts/chain_tumbling.py` (§4): the N = 10 plane shifts keep 0.84–0.93 of the 12-blob shift at 42
-blobs and 0.38–0.79 at 162 (first flip from the `sd` orbit), the many-body part of the tumbling period 0.78
-and 0.57 (a rigid chain: 0.77, 0.57, 0.50 at 42, 162, 642). The level uses 12 blobs as they are (no rescaling).
+Resolution (docs/validation.md §3c "Thirteenth session", §4). Up to the twelfth session the level used the
+touching shell `shell(12)` (translation exact, rotation −7 %, stresslet −4 %), which over-resolves the
+many-body change: against it, the N = 10 plane shifts keep 0.84–0.93 at 42 touching blobs and 0.38–0.79 at
+162 (first flip from the `sd` orbit), a rigid chain's tumbling slow-down 0.77, 0.57, 0.50 at 42, 162, 642.
+The sphere-fitted shell keeps 0.33–0.88 of the plane shifts and 0.67 of the chain's slow-down: between 42 and
+162 touching blobs at the cost of 12 (`scripts/multiblob_reference.py --blobs 12s`,
+`scripts/chain_tumbling.py`).
 Cost: one dense solve of the 36N blob mobility per evaluation (~10–20× ``sd``, docs/performance.md); the beads are
 force-given, torque-free and rigid as in ``sd``.
 """
@@ -80,14 +83,19 @@ def icosphere(n_blobs: int) -> np.ndarray:
     return np.array(verts)
 
 
-def _free_rpy_nonoverlapping(points: np.ndarray, a_blob: float) -> np.ndarray:
-    """Free-space RPY mobility (3B, 3B) of blobs of radius a_blob, none overlapping (numpy; for `shell`)."""
+def _free_rpy(points: np.ndarray, a_blob: float) -> np.ndarray:
+    """Free-space RPY mobility (3B, 3B) of blobs of radius a_blob, overlapping ones by Zuk et al.'s form (numpy;
+    for the shells' constants, which import-time code builds without compiling)."""
     b = points.shape[0]
     d = points[:, None, :] - points[None, :, :]
     r = np.linalg.norm(d, axis=-1) + np.eye(b)
     e = d / r[..., None]
-    c1 = (1.0 + 2.0 * a_blob**2 / (3.0 * r**2)) / (8.0 * _PE * r)
-    c2 = (1.0 - 2.0 * a_blob**2 / r**2) / (8.0 * _PE * r)
+    far = r >= 2.0 * a_blob
+    self_ = 6.0 * _PE * a_blob
+    c1 = np.where(
+        far, (1.0 + 2.0 * a_blob**2 / (3.0 * r**2)) / (8.0 * _PE * r), (1.0 - 9.0 * r / (32.0 * a_blob)) / self_
+    )
+    c2 = np.where(far, (1.0 - 2.0 * a_blob**2 / r**2) / (8.0 * _PE * r), (3.0 * r / (32.0 * a_blob)) / self_)
     m = c1[..., None, None] * np.eye(3) + c2[..., None, None] * e[..., :, None] * e[..., None, :]
     m[np.arange(b), np.arange(b)] = np.eye(3) / (6.0 * _PE * a_blob)
     return m.transpose(0, 2, 1, 3).reshape(3 * b, 3 * b)
@@ -106,7 +114,7 @@ def shell(n_blobs: int) -> tuple[np.ndarray, float]:
     k = np.tile(np.eye(3), (n_blobs, 1))
 
     def mobility_error(rs: float) -> float:
-        r = k.T @ np.linalg.solve(_free_rpy_nonoverlapping(rs * u, 0.5 * nn * rs), k)
+        r = k.T @ np.linalg.solve(_free_rpy(rs * u, 0.5 * nn * rs), k)
         return 1.0 / r[0, 0] - MU0
 
     lo, hi = 0.2 * _A, 1.5 * _A  # bisection (no scipy at import): a larger shell is less mobile
@@ -132,15 +140,54 @@ def rigid_maps(offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return k, p
 
 
-#: the level's shell: 12 blobs
+def lone_shell_drags(offsets: np.ndarray, a_blob: float) -> tuple[float, float, float]:
+    """A lone free shell's translational, rotational and stresslet resistances over the exact sphere's
+    (6πηa, 8πηa³, 20πηa³/3); offsets (B, 3) and a_blob in diameters. Each is isotropic by the icosahedron's
+    symmetry, so one number per kind (the mean of the diagonal; the strain's in the Gram metric of the basis)."""
+    k, p = rigid_maps(offsets)
+    kp = np.hstack([k, p])
+    r = kp.T @ np.linalg.solve(_free_rpy(offsets, a_blob), kp)
+    gram = np.einsum("mij,nij->mn", STRAIN_BASIS, STRAIN_BASIS)
+    stresslet = np.trace(r[6:, 6:] @ np.linalg.inv(gram)) / 5.0
+    return (
+        float(np.trace(r[:3, :3]) / 3.0 / (6.0 * _PE * _A)),
+        float(np.trace(r[3:6, 3:6]) / 3.0 / (8.0 * _PE * _A**3)),
+        float(stresslet / (20.0 / 3.0 * _PE * _A**3)),
+    )
+
+
+def fit_sphere_shell(n_blobs: int = 12) -> tuple[float, float]:
+    """Shell radius and blob radius (diameters) of the icosahedral shell whose lone translational and stresslet
+    resistances are the exact sphere's (`lone_shell_drags` = (1, ·, 1)).
+
+    For each blob radius the shell radius is solved for the translation; the blob radius is then the root of
+    the stresslet's error in [0.5 a, 0.6 a] (for 12 blobs the only one between the touching shell's 0.42 a
+    and 0.85 a; blobs overlap). For 12 blobs the rotational drag is then within 0.1 % of the sphere's as well.
+    The level's constants `SHELL_RADIUS`, `BLOB_RADIUS` are this fit's (tests hold them to it).
+    """
+    from scipy.optimize import brentq
+
+    u = icosphere(n_blobs)
+
+    def radius_for(ab: float) -> float:
+        return brentq(lambda rs: lone_shell_drags(rs * u, ab)[0] - 1.0, 0.3 * _A, 1.5 * _A, xtol=1e-16, rtol=1e-15)
+
+    ab = brentq(lambda x: lone_shell_drags(radius_for(x) * u, x)[2] - 1.0, 0.5 * _A, 0.6 * _A, xtol=1e-16, rtol=1e-15)
+    return radius_for(ab), ab
+
+
+#: the level's shell: 12 blobs fitted to the sphere (`fit_sphere_shell(12)`): a lone shell has the exact
+#: translational and stresslet resistances and the rotational one to 1.0010 (the touching shell `shell(12)`,
+#: used up to the twelfth session, 1 / 0.928 / 0.962)
 SHELL_BLOBS = 12
-SHELL_OFFSETS, BLOB_RADIUS = shell(SHELL_BLOBS)
+SHELL_RADIUS, BLOB_RADIUS = 0.3280249277425668, 0.28136451430794557
+SHELL_OFFSETS = SHELL_RADIUS * icosphere(SHELL_BLOBS)
 _SCALE = _A / BLOB_RADIUS  # M(r; a_b) = s M(r s; a), s = a / a_b: the mobility is of degree −1 in lengths
 _K1, _P1 = rigid_maps(SHELL_OFFSETS)
 _KP1 = np.ascontiguousarray(np.hstack([_K1, _P1]))  # (3B, 11)
 #: a lone free shell's blob mobility (3B, 3B), its Cholesky factor's inverse, and L0⁻¹ [K P] (3B, 11):
 #: a free pair's diagonal blocks, constant, so `free_pair_shells_resistance` factors only their Schur complement
-_M0 = _free_rpy_nonoverlapping(SHELL_OFFSETS, BLOB_RADIUS)
+_M0 = _free_rpy(SHELL_OFFSETS, BLOB_RADIUS)
 _L0INV = np.ascontiguousarray(np.linalg.inv(np.linalg.cholesky(_M0)))
 _Y0 = np.ascontiguousarray(_L0INV @ _KP1)
 _G0 = np.ascontiguousarray(_Y0.T @ _Y0)  # the lone free shell's resistance Kᵀ M0⁻¹ [K P] rows, (11, 11)

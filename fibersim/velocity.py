@@ -9,7 +9,7 @@
 * ``sd``   (3): ``fts`` plus pair and sphere–wall lubrication, in resistance form
   (`stokesian.py`).
 * ``mbsd`` (4): ``sd`` plus the many-body hydrodynamics (three beads and more, a pair
-  with a wall) of beads resolved as rigid 12-blob shells (`multiblob.py`).
+  with a wall) of beads resolved as rigid, sphere-fitted 12-blob shells (`multiblob.py`).
 
 The ambient flow is passed as its coefficients ``flow = (c0, c1, c2)`` of
 ``v0x = c0 + c1 z + c2 z²`` (see `flow.py`). Positions (N, 3), forces (N, 3),

@@ -10,11 +10,11 @@ half period τ = π (r_e + 1/r_e) / γ̇ — no time integration. Beads are torq
 Rigid-body solve (least squares: a spin about the chain's axis moves no centre): bead velocities V = U_amb + M F (the level's effective mobility and ambient velocity),
 V_i = U + Ω × r_i, Σ F_i = 0, Σ r_i × F_i = 0, so (U, Ω) = (Kᵀ R K)⁻¹ Kᵀ R U_amb with R = M⁻¹.
 
-The levels: the package's `rpy`, `fts`, `sd`, `mbsd` (12-blob shells) and the reference's MB-SD
-(`scripts/multiblob_reference.py`) at 42 and 162 blobs, which tells how far the 12-blob many-body part
-is from resolved. Usage:
+The levels: the package's `rpy`, `fts`, `sd`, `mbsd` (sphere-fitted 12-blob shells) and the reference's MB-SD
+(`scripts/multiblob_reference.py`) with touching shells of 12, 42 and 162 blobs (642 on a large machine), which
+tell how far a 12-blob many-body part is from resolved. Usage:
 
-    python scripts/chain_tumbling.py [--N 10] [--blobs 42 162]
+    python scripts/chain_tumbling.py [--N 10] [--blobs 12 42 162]
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def package_response(level: str):
     return lambda pos: mobility_and_ambient(np.ascontiguousarray(pos), code, False, 1.0, SHEAR)
 
 
-def reference_response(n_blobs: int):
+def reference_response(n_blobs: int | str):
     """``response(pos)`` of the reference's MB-SD at a shell resolution, free space."""
     resist = mb.mbsd_resistance_rows(n_blobs, False, 1.0)
     return lambda pos: mb.mobility_and_ambient(pos, resist, SHEAR)
@@ -87,7 +87,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--N", type=int, default=10)
     ap.add_argument("--l0", type=float, default=fs.FiberModel.param.l0.default)
-    ap.add_argument("--blobs", type=int, nargs="*", default=[42, 162])
+    ap.add_argument("--blobs", type=mb.shell_key, nargs="*", default=[12, 42, 162], help='shells; "12s": the level\'s')
     args = ap.parse_args()
     rows = [(lv, package_response(lv)) for lv in ("rpy", "fts", "sd", "mbsd")]
     rows += [(f"MB-SD {b} blobs", reference_response(b)) for b in args.blobs]

@@ -45,6 +45,7 @@ import numpy as np
 import scipy.linalg as sla
 
 import fibersim as fs
+from fibersim import multiblob as mbl
 from fibersim import stokesian as sdm
 from fibersim.flow import bead_ambient_strain, bead_free_stream
 from fibersim.multiblob import rigid_maps, shell
@@ -67,15 +68,32 @@ def blob_mobility(blobs: np.ndarray, a_blob: float, walls: bool, h: float) -> np
     return s * translational_mobility(np.ascontiguousarray(blobs * s), walls, h * s)
 
 
+#: the shell key of the level `mbsd`'s sphere-fitted 12-blob shell; an int key is the touching shell `shell(n)`
+FITTED = "12s"
+
+
+def blob_shell(key: int | str) -> tuple[np.ndarray, float]:
+    """Blob offsets and radius of a shell key: 12, 42, 162, 642 the touching shells (`fibersim.multiblob.shell`,
+    translation exact), "12s" the level's sphere-fitted 12 blobs (translation and stresslet exact)."""
+    if key == FITTED:
+        return mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS
+    return shell(int(key))
+
+
+def shell_key(text: str) -> int | str:
+    """A command-line shell key: "12s" or a number of blobs."""
+    return text if text == FITTED else int(text)
+
+
 @cache
-def _rigid_maps(n_blobs: int) -> tuple[np.ndarray, np.ndarray]:
+def _rigid_maps(n_blobs: int | str) -> tuple[np.ndarray, np.ndarray]:
     """For one bead's shell: K (3B, 6) and P (3B, 5) (`fibersim.multiblob.rigid_maps`)."""
-    return rigid_maps(shell(n_blobs)[0])
+    return rigid_maps(blob_shell(n_blobs)[0])
 
 
 def multiblob_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
     """(U, Ω) rows of the multiblob resistance: R_VV (6N, 6N) and R_VE (6N, 5N) (force on held beads by E∞)."""
-    q, ab = shell(n_blobs)
+    q, ab = blob_shell(n_blobs)
     n = pos.shape[0]
     blobs = (pos[:, None, :] + q[None]).reshape(-1, 3)
     m = blob_mobility(blobs, ab, walls, h)
@@ -423,7 +441,7 @@ def first_flip_shares(path: str) -> str:
             continue
         run = r[name]
         sd_dz, sd_tau = r["sd"]["z_f"][0] - r["z_start"], r["sd"]["t_f"][0] - r["t_start"]
-        first.setdefault(r["A"], {})[int(name[2:])] = (
+        first.setdefault(r["A"], {})[name[2:]] = (
             run["z_f"][0] - r["z_start"] - sd_dz,
             run["t_f"][0] - r["t_start"] - sd_tau,
             sd_tau,
@@ -433,8 +451,8 @@ def first_flip_shares(path: str) -> str:
         "|---|---|---|---|---|---|",
     ]
     for a in sorted(first):
-        ref = first[a].get(12)
-        for nb_, (dz, dtau, sd_tau) in sorted(first[a].items()):
+        ref = first[a].get("12")
+        for nb_, (dz, dtau, sd_tau) in sorted(first[a].items(), key=lambda kv: (int(kv[0].rstrip("s")), kv[0])):
             share = f"{dz / ref[0]:.3f} | {dtau:+.1f} ({sd_tau:.1f}) | {dtau / ref[1]:.3f}" if ref else "| |"
             rows.append(f"| {a:g} | {nb_} | {dz:+.5f} | {share} |")
     return "\n".join(rows)
@@ -449,10 +467,10 @@ def main() -> None:
     p.add_argument("what", choices=["orbit", "drift"])
     p.add_argument("A", type=float)
     p.add_argument("z0", type=float)
-    p.add_argument("--blobs", type=int, nargs="*", default=[12, 42])
+    p.add_argument("--blobs", type=shell_key, nargs="*", default=[12, 42], help='blobs per shell; "12s": the level\'s')
     p.add_argument("--flips", type=int, default=4)
     p.add_argument("--every", type=int, default=1)
-    p.add_argument("--triplets", type=int, nargs="*", default=[], help="shells for sd + consecutive windows only")
+    p.add_argument("--triplets", type=shell_key, nargs="*", default=[], help="shells for sd + windows only")
     p.add_argument("--width", type=int, default=3, help="beads per window for --triplets (3: triplets)")
     p.add_argument("--flips-before", type=int, default=30)
     p.add_argument(

@@ -57,11 +57,13 @@ def test_rigid_chain_half_period_matches_a_stiff_fiber_flipping_in_simple_shear(
 
 
 def test_many_body_hydrodynamics_slows_the_rigid_chain_less_as_the_shells_are_refined():
-    """MB-SD's tumbling slow-down over `sd` shrinks from 12 to 42 blobs, and the package's `mbsd` is the
-    12-blob reference (docs/validation.md §4: not converged at 162 blobs, see there)."""
+    """MB-SD's tumbling slow-down over `sd` shrinks from 12 to 42 blobs; the package's `mbsd` is the reference
+    with the sphere-fitted 12-blob shell, which slows the chain less than 42 touching blobs do
+    (docs/validation.md §4: 642 blobs less again)."""
     sd = ct.jeffery(10, L0, ct.package_response("sd"))["tau"]
     lv = ct.jeffery(10, L0, ct.package_response("mbsd"))["tau"]
     r12 = ct.jeffery(10, L0, ct.reference_response(12))["tau"]
+    r12s = ct.jeffery(10, L0, ct.reference_response(ct.mb.FITTED))["tau"]
     r42 = ct.jeffery(10, L0, ct.reference_response(42))["tau"]
-    assert lv == pytest.approx(r12, rel=1e-9)
-    assert sd < r42 < r12
+    assert lv == pytest.approx(r12s, rel=1e-9)
+    assert sd < r12s < r42 < r12

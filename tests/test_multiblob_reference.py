@@ -26,12 +26,27 @@ def bent_fiber() -> np.ndarray:
     return np.column_stack([8 * np.sin(phi), np.zeros(10), 7.9 - 8 * np.cos(phi) + 8 * np.cos(0.3)])
 
 
-@pytest.mark.parametrize("n_blobs", [12, 42, 162])
+@pytest.mark.parametrize("n_blobs", [12, 42, 162, "12s"])
 def test_a_lone_shell_has_the_exact_translational_mobility_and_no_strain_coupling(n_blobs):
     vv, ve = mb.multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
     np.testing.assert_allclose(np.diag(vv)[:3], 6 * PE * 0.5, rtol=1e-12)
     np.testing.assert_allclose(vv[:3, :3], np.diag(np.diag(vv)[:3]), atol=1e-12)
     assert np.abs(ve).max() < 1e-12  # a centrosymmetric body: no force or torque from a pure strain
+
+
+def test_the_levels_shell_is_fitted_to_the_spheres_translation_stresslet_and_rotation():
+    """`mbsd`'s 12-blob shell: translational and stresslet drags exact, rotational within 0.2 %, its stored radii
+    `fit_sphere_shell`'s; the touching 12-blob shell misses rotation by 7 %, the stresslet by 4 %."""
+    from fibersim import multiblob as mbl
+
+    np.testing.assert_allclose(mbl.fit_sphere_shell(12), (mbl.SHELL_RADIUS, mbl.BLOB_RADIUS), rtol=1e-12)
+    t, r, s = mbl.lone_shell_drags(mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS)
+    assert t == pytest.approx(1.0, abs=1e-12) and s == pytest.approx(1.0, abs=1e-12) and abs(r - 1) < 2e-3
+    # the reference's route (compiled RPY with overlaps, walls code path off) gives the same rotational drag
+    vv, _ = mb.multiblob_resistance(np.zeros((1, 3)), mb.FITTED, False, 1.0)
+    assert vv[3, 3] / (8 * PE * 0.125) == pytest.approx(r, rel=1e-12)
+    t, r, s = mbl.lone_shell_drags(*mbl.shell(12))
+    assert t == pytest.approx(1.0, abs=1e-12) and 0.05 < 1 - r < 0.1 and 0.02 < 1 - s < 0.06
 
 
 def test_shell_rotation_and_pair_interaction_converge_to_the_exact_sphere():
@@ -72,7 +87,7 @@ def test_the_many_body_change_converges_with_the_shells_and_stays_positive_defin
     pos = bent_fiber()
     sd_vv, _ = mb._vv_ve(mb.sdm.sd_resistance(np.ascontiguousarray(pos), True, H))
     change = {}
-    for n_blobs in (12, 42, 162):
+    for n_blobs in (12, mb.FITTED, 42, 162):
         vv, _ = mb.mbsd_resistance(pos, n_blobs, True, H)
         assert np.linalg.eigvalsh(vv).min() > 0
         change[n_blobs] = vv - sd_vv
@@ -81,6 +96,8 @@ def test_the_many_body_change_converges_with_the_shells_and_stays_positive_defin
     d12 = np.abs(change[12] - change[162]).max()
     d42 = np.abs(change[42] - change[162]).max()
     assert d42 < 0.5 * d12 and d42 < 0.25 * size, (d12, d42, size)  # measured: 0.34, 0.094 of 0.454
+    d12s = np.abs(change[mb.FITTED] - change[162]).max()  # the level's sphere-fitted shell: nearer than 12 blobs
+    assert d42 < d12s < 0.8 * d12, (d12s, d12)
 
 
 def test_reference_velocities_are_sd_for_a_lone_bead_in_the_flow():
@@ -114,15 +131,16 @@ def test_window_corrections_count_each_cluster_once_and_converge_with_the_width(
 
 @pytest.mark.parametrize("walls", [True, False])
 def test_the_mbsd_level_is_the_reference_mb_sd(walls):
-    """`fibersim.multiblob` (numba) against the script's Python + BLAS MB-SD at 12 blobs, walls or none."""
+    """`fibersim.multiblob` (numba) against the script's Python + BLAS MB-SD with the level's shell, walls or
+    none."""
     from fibersim import multiblob as mbl
 
     pos = np.ascontiguousarray(bent_fiber())
-    dvv, dve = mb.many_body_part(pos, 12, walls, H)
+    dvv, dve = mb.many_body_part(pos, mb.FITTED, walls, H)
     d = mbl.many_body_part(pos, walls, H)
     np.testing.assert_allclose(d[:, :60], dvv, rtol=0, atol=1e-12 * np.abs(dvv).max())
     np.testing.assert_allclose(d[:, 60:], dve, rtol=0, atol=1e-12 * np.abs(dve).max())
-    vv, ve = mb.mbsd_resistance(pos, 12, walls, H)
+    vv, ve = mb.mbsd_resistance(pos, mb.FITTED, walls, H)
     rvv, rve = mbl.mbsd_rows(pos, walls, H)
     np.testing.assert_allclose(rvv, vv, rtol=0, atol=1e-13 * np.abs(vv).max())
     np.testing.assert_allclose(rve, ve, rtol=0, atol=1e-13 * np.abs(ve).max())
