@@ -22,9 +22,9 @@ Resolution (docs/validation.md §3c "Thirteenth session", §4). Up to the twelft
 touching shell `shell(12)` (translation exact, rotation −7 %, stresslet −4 %), which over-resolves the
 many-body change: against it, the N = 10 plane shifts keep 0.84–0.93 at 42 touching blobs and 0.38–0.79 at
 162 (first flip from the `sd` orbit), a rigid chain's tumbling slow-down 0.77, 0.57, 0.50 at 42, 162, 642.
-The sphere-fitted shell keeps 0.33–0.88 of the plane shifts and 0.67 of the chain's slow-down: between 42 and
-162 touching blobs at the cost of 12 (`scripts/multiblob_reference.py --blobs 12s`,
-`scripts/chain_tumbling.py`).
+The sphere-fitted shell keeps 0.26–0.94 of the touching shell's plane shifts (0.33–0.88 on the first flip) and
+0.67 of the chain's slow-down: between 42 and 162 touching blobs at the cost of 12
+(`scripts/multiblob_reference.py --blobs 12s`, `scripts/chain_tumbling.py`).
 Cost: one dense solve of the 36N blob mobility per evaluation (~10–20× ``sd``, docs/performance.md); the beads are
 force-given, torque-free and rigid as in ``sd``.
 """

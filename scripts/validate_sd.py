@@ -5,6 +5,9 @@ Appends one JSON line per chunk of simulated time: the flips so far, so an inter
 ``python scripts/validate_sd.py --summary FILE`` prints, per run (level, rtol, A, z0, tilt, bend; its last line), the
 statistics of z_f after the first 20 flips: mean with a batch-means standard error (batches of 40 flips),
 range, half peak-to-peak, and the CV of the flip interval τ (an irregular attractor's is ≳ 0.1).
+``python scripts/validate_sd.py --planes FILE`` prints, per level and A with runs from two sides, each side's last
+z_f and its fit z_n = z_c − B qⁿ (flips 5 …), the plane as the mean of the two fits and the bar as half the gap of
+the last z_f.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -38,6 +42,29 @@ def summary(path: str, skip: int = 20, batch: int = 40) -> None:
         )
 
 
+def planes(path: str, skip: int = 5) -> None:
+    """Print, per (level, A) with two or more runs, the two-sided plane: each side's last z_f and fitted z_c."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from multiblob_reference import fit_plane
+
+    last: dict = {}
+    for line in open(path):
+        d = json.loads(line)
+        last.setdefault((d["hydro"], d["A"]), {})[d["z0"]] = d
+    print("level  A       z0 → last z_f (fit)                                    flips    plane ± bar")
+    for (hydro, a), runs in sorted(last.items()):
+        if len(runs) < 2:
+            continue
+        sides = [runs[z0] for z0 in sorted(runs)]
+        ends = [d["z_f"][-1] for d in sides]
+        fits = [fit_plane(d["z_f"], skip)[0] if len(d["z_f"]) > skip + 3 else float("nan") for d in sides]
+        text = "; ".join(f"{d['z0']:g} → {e:.4f} ({f:.4f})" for d, e, f in zip(sides, ends, fits, strict=True))
+        print(
+            f"{hydro:6s} {a:<7g} {text:54s} {','.join(str(len(d['z_f'])) for d in sides):8s} "
+            f"{np.mean(fits):.4f} ± {0.5 * (max(ends) - min(ends)):.4f}"
+        )
+
+
 def bent_start(model: fs.FiberModel, curvature: float) -> np.ndarray:
     """Bead centres (N, 3) on a circular arc of the given curvature (1/d, sign: bulge up) in the xz plane."""
     s = (np.arange(model.N) - (model.N - 1) / 2) * model.l0  # arc length from the middle bead
@@ -49,8 +76,8 @@ def bent_start(model: fs.FiberModel, curvature: float) -> np.ndarray:
 
 
 def main() -> None:
-    if len(sys.argv) == 3 and sys.argv[1] == "--summary":
-        summary(sys.argv[2])
+    if len(sys.argv) == 3 and sys.argv[1] in ("--summary", "--planes"):
+        {"--summary": summary, "--planes": planes}[sys.argv[1]](sys.argv[2])
         return
     p = argparse.ArgumentParser()
     p.add_argument("A", type=float)
