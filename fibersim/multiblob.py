@@ -117,7 +117,7 @@ def shell(n_blobs: int) -> tuple[np.ndarray, float]:
         r = k.T @ np.linalg.solve(_free_rpy(rs * u, 0.5 * nn * rs), k)
         return 1.0 / r[0, 0] - MU0
 
-    lo, hi = 0.2 * _A, 1.5 * _A  # bisection (no scipy at import): a larger shell is less mobile
+    lo, hi = 0.2 * _A, 1.5 * _A  # bisection: a larger shell is less mobile
     if not mobility_error(lo) > 0.0 > mobility_error(hi):
         raise ValueError(f"no shell radius in [{lo}, {hi}] gives a lone shell the mobility μ0")
     while hi - lo > 1e-15:
