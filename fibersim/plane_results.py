@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 from .model import ParameterError
 from .plane_runs import Budget, get_budget
 
@@ -157,3 +159,36 @@ SETTINGS_KEYS = ("fibersim_version", *FINDER_DEFAULTS, "budget", "budget_fields"
 def settings_of(d: dict) -> dict:
     """The `run_settings` recorded in a cell's dict (written by `PlanesResult.to_dict`); {} if it has none."""
     return {k: d[k] for k in SETTINGS_KEYS if k in d} if "fibersim_version" in d else {}
+
+
+def estimate_thresholds(rows) -> dict:
+    """Γ0 and Γ1 from stable planes with modes (a DataFrame or list of dicts with ``gamma``, ``mode``, ``stability``).
+
+    Γ0 separates modes 1 and 2, Γ1 regular (modes 1, 2) from irregular (3)
+    tumbling: the cut in Γ that misclassifies the fewest planes (e.g. mode 1
+    above Γ0 or mode 2 below it). The
+    bracket ``(lo, hi)`` is the pair of neighbouring measured Γ around the
+    best cut (the lowest one if several are equally good), ``estimate`` its
+    midpoint and ``overlaps`` the number of planes on the wrong side.
+    Returns ``{'gamma0': {...}, 'gamma1': {...}}``, NaN where a mode is missing.
+    """
+    import pandas as pd
+
+    df = pd.DataFrame(rows)
+    if "stability" in df:
+        df = df[df["stability"] == "stable"]
+    df = df.dropna(subset=["gamma", "mode"])
+    out = {}
+    for name, (lo_modes, m_hi) in {"gamma0": ((1,), 2), "gamma1": ((1, 2), 3)}.items():
+        sub = df[df["mode"].isin([*lo_modes, m_hi])].sort_values("gamma")
+        g = sub["gamma"].to_numpy(float)
+        m = np.where(sub["mode"].to_numpy(int) == m_hi, m_hi, 0)
+        m_lo = 0
+        res = {"lo": float("nan"), "hi": float("nan"), "estimate": float("nan"), "overlaps": 0}
+        if (m == m_lo).any() and (m == m_hi).any():
+            errors = [int((m[k:] == m_lo).sum() + (m[:k] == m_hi).sum()) for k in range(1, len(g))]
+            k = 1 + int(np.argmin(errors))
+            lo, hi = float(g[k - 1]), float(g[k])
+            res = {"lo": lo, "hi": hi, "estimate": (lo + hi) / 2, "overlaps": int(min(errors))}
+        out[name] = res
+    return out

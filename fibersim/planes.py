@@ -29,14 +29,13 @@ Method
 The finder is a generator (`plane_finder`) that yields batches of independent
 `RunSpec` and receives their `RunResult`: `accumulation_planes` drives it
 serially, `fibersim.sweeps` drives many at once on Dask. Its parts: `fibersim.plane_runs` (budgets,
-run segments and chains), `fibersim.tumbling` (the irregularity index of step 4) and
-`fibersim.plane_results` (`Plane`, `PlanesResult`, the settings a cell depends on); their public names
-are importable from here too.
+run segments and chains), `fibersim.plane_sides` (step 3: a plane's two sides), `fibersim.tumbling` (the
+irregularity index of step 4) and `fibersim.plane_results` (`Plane`, `PlanesResult`, the settings a cell
+depends on, the Γ thresholds of a table); their public names are importable from here too.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import replace
 
@@ -44,7 +43,15 @@ import numpy as np
 
 from .model import FiberModel, ParameterError, check_hydrodynamics
 from .observables import jeffery_frequency, poiseuille_shear_rate
-from .plane_results import FINDER_DEFAULTS, SETTINGS_KEYS, Plane, PlanesResult, run_settings, settings_of
+from .plane_results import (
+    FINDER_DEFAULTS,
+    SETTINGS_KEYS,
+    Plane,
+    PlanesResult,
+    estimate_thresholds,
+    run_settings,
+    settings_of,
+)
 from .plane_runs import (
     BUDGETS,
     MAX_MAP_FLIPS,
@@ -57,6 +64,7 @@ from .plane_runs import (
     execute_run,
     get_budget,
 )
+from .plane_sides import IRREGULAR_WINDOW, finish_plane, irregular_chain, irregular_window, settled
 from .tumbling import (
     IRREGULARITY_DZ,
     IRREGULARITY_THRESHOLD,
@@ -68,21 +76,6 @@ from .tumbling import (
     tumbling_period,
 )
 from .units import BEAD_RADIUS
-
-#: an irregular side's height is the mean of its last flips (`_side`); a plane is not settled before each
-#: irregular side's mean has this many: its z_f wanders slowly over the attractor (lag-1 correlation ≈ 0.9
-#: at the sd lower A = 0.05 plane), so that the means of fewer flips differ by more than a tolerance
-IRREGULAR_WINDOW = 40
-
-
-def irregular_window(b: Budget) -> int:
-    """Flips each irregular side's mean needs before its plane is settled: `IRREGULAR_WINDOW` at the standard
-    budget's tol, times (standard tol / tol)² for a tighter one (the mean's error falls as 1/√flips), at most
-    the half of its rounds that a side's mean can reach: the ``full`` budget (tol 0.02) asks 150, so it runs an
-    irregular plane's sides through all its rounds and judges ``converged`` after the last."""
-    scaled = math.ceil(IRREGULAR_WINDOW * max(1.0, (BUDGETS["standard"].tol / b.tol) ** 2))
-    return max(IRREGULAR_WINDOW, min(scaled, b.round_flips * b.max_rounds // 2))
-
 
 __all__ = [  # the finder's public names, including those of its parts (plane_runs, plane_results, tumbling)
     "BUDGETS", "FINDER_DEFAULTS", "IRREGULAR_WINDOW", "IRREGULARITY_DZ", "IRREGULARITY_THRESHOLD", "KAPPA_FLOOR",
@@ -242,7 +235,7 @@ def plane_finder(
     # its confirmation decides (`_confirmed_pairs`)
     for k, pair in enumerate(cancelled):
         stable_zero = next(zr for zr in pair if zr["stability"] == "stable")
-        if all(_irregular_chain(chains[by_z[stable_zero[end]]]) for end in ("lo", "hi")):
+        if all(irregular_chain(chains[by_z[stable_zero[end]]]) for end in ("lo", "hi")):
             zeros += [{**zr, "pair": k} for zr in pair]
     zeros.sort(key=lambda zr: zr["z"])
     pairs: dict[int, list[tuple[Plane, dict]]] = {}  # the rescued pairs' planes and zeros
@@ -295,14 +288,14 @@ def plane_finder(
         for _ in range(b.max_rounds - 1):
             batch = []
             for _plane, a, c in confirm:
-                if _settled(a, c, b):
+                if settled(a, c, b):
                     continue
                 batch += [cont(ch, b.round_flips) for ch in (a, c) if ch.last.alive]
             if not batch:
                 break
             absorb((yield batch))
     for plane, a, c in confirm:
-        _finish_plane(plane, a, c, b, h, A)
+        finish_plane(plane, a, c, b, h, A)
     planes = _confirmed_pairs(planes, pairs, b.min_bracket)
     for plane, c1, c2 in checks:
         d1, d2 = c1.drift_point(), c2.drift_point()
@@ -365,16 +358,6 @@ def _confirmed_pairs(planes: list[Plane], pairs: dict, min_bracket: float) -> li
     return [p for p in planes if id(p) not in dropped]
 
 
-def _is_irregular(irr: dict) -> bool:
-    """Whether an `irregularity` result is irregular tumbling: index above `IRREGULARITY_THRESHOLD`, no period."""
-    return irr["period"] == 1 and irr["index"] > IRREGULARITY_THRESHOLD
-
-
-def _irregular_chain(ch: Chain) -> bool:
-    """Whether a chain's flips are irregular tumbling (`_is_irregular`)."""
-    return _is_irregular(irregularity(ch.series("t_f"), ch.series("z_f"), ch.series("kappa_f")))
-
-
 def _unique_segments(chains: list[Chain]) -> list[RunResult]:
     seen, out = set(), []
     for ch in chains:
@@ -383,95 +366,6 @@ def _unique_segments(chains: list[Chain]) -> list[RunResult]:
                 seen.add(id(s))
                 out.append(s)
     return out
-
-
-def _side(ch: Chain, b: Budget, drop: int = 0) -> tuple[float, int, bool] | None:
-    """A side's height ``drop`` flips before its last, the number of flips it averages and whether it is irregular.
-
-    The height is the last z_f; for a periodic orbit its last period's mean; for irregular tumbling the mean of
-    the last half of its flips, none of its first round (the approach): there z_f wanders slowly over the
-    attractor, so one flip is one sample of it. None without flips.
-    """
-    t, z, kappa = (ch.series(name) for name in ("t_f", "z_f", "kappa_f"))
-    if drop:
-        t, z, kappa = t[:-drop], z[:-drop], kappa[:-drop]
-    if len(z) == 0:
-        return None
-    irr = irregularity(t, z, kappa)
-    irregular = _is_irregular(irr)
-    window = max(1, min(len(z) // 2, len(z) - b.round_flips)) if irregular else irr["period"]
-    return float(z[-window:].mean()), window, irregular
-
-
-def _side_end(ch: Chain, b: Budget, drop: int = 0) -> float | None:
-    """A side's height (`_side`), None without flips."""
-    side = _side(ch, b, drop)
-    return None if side is None else side[0]
-
-
-def _settled(a: Chain, c: Chain, b: Budget) -> bool:
-    """Both sides within ``tol`` of each other, neither (unless irregular) having moved away from the other by more
-    than tol/2 in its last round: two sides drifting the same way can pass close by each other off the plane.
-    An irregular side's mean must average at least `irregular_window` flips first."""
-    sides = [_side(ch, b) for ch in (a, c)]
-    if None in sides:
-        return False
-    ends = [side[0] for side in sides]
-    if abs(ends[1] - ends[0]) / 2 > b.tol:
-        return False
-    away = (-1.0, 1.0) if ends[0] <= ends[1] else (1.0, -1.0)  # moving away: the lower side down, the upper up
-    for ch, (end, window, irregular), sign in zip((a, c), sides, away, strict=True):
-        if irregular:
-            if window < irregular_window(b):
-                return False
-            continue
-        if len(ch.series("z_f")) <= b.round_flips:
-            continue
-        before = _side_end(ch, b, drop=b.round_flips)
-        if before is not None and sign * (end - before) > b.tol / 2:
-            return False
-    return True
-
-
-def _finish_plane(plane: Plane, a: Chain, c: Chain, b: Budget, h: float, A: float) -> None:
-    za, zc = a.series("z_f"), c.series("z_f")
-    plane.runs += [a.id, c.id]
-    ends = [e for e in (_side_end(a, b), _side_end(c, b)) if e is not None]
-    if not ends:
-        plane.note = "confirmation runs produced no flips"
-        return
-    if len(ends) == 2:
-        plane.z_c = float((ends[0] + ends[1]) / 2)
-        half_gap = abs(ends[1] - ends[0]) / 2
-    else:
-        half_gap = abs(ends[0] - plane.z_c)
-        plane.z_c = float(ends[0])
-        plane.note = "confirmed from one side only"
-    amp = max(oscillation_amplitude(za), oscillation_amplitude(zc))
-    plane.error = float(max(half_gap, amp))
-    plane.converged = _settled(a, c, b)
-    plane.gamma = (h / 2 - plane.z_c) / A
-    # zero of a linear fit of drift vs z over the last flips of both sides
-    zz, dd = [], []
-    for z in (za, zc):
-        z = z[-8:]
-        if len(z) >= 3:
-            zz += list(z[:-1])
-            dd += list(np.diff(z))
-    if len(zz) >= 4 and np.ptp(zz) > 0:
-        slope, icpt = np.polyfit(zz, dd, 1)
-        if slope < 0:
-            plane.z_fit = float(-icpt / slope)
-    irr = [irregularity(ch.series("t_f"), ch.series("z_f"), ch.series("kappa_f")) for ch in (a, c)]
-    irr = [x for x in irr if not math.isnan(x["index"])]
-    if irr:
-        worst = max(irr, key=lambda x: x["index"])
-        plane.irregularity = float(worst["index"])
-        plane.period = int(worst["period"])
-        plane.irregularity_parts = {k: round(v, 6) for k, v in worst.items() if k not in ("index", "period")}
-    if a.last.event not in ("flips", "t_max") or c.last.event not in ("flips", "t_max"):
-        plane.note = (plane.note + "; " if plane.note else "") + f"confirmation ended: {a.last.event}/{c.last.event}"
-        plane.converged = False
 
 
 def _tumbling(chains: list[Chain], N: int, h: float, walls: bool, n_max: int) -> list[tuple[float, float, float]]:
@@ -535,40 +429,3 @@ def accumulation_planes(
     finally:
         if bar is not None:
             bar.close()
-
-
-# ---------------------------------------------------------------------------
-# thresholds
-
-
-def estimate_thresholds(rows) -> dict:
-    """Γ0 and Γ1 from stable planes with modes (a DataFrame or list of dicts with ``gamma``, ``mode``, ``stability``).
-
-    Γ0 separates modes 1 and 2, Γ1 regular (modes 1, 2) from irregular (3)
-    tumbling: the cut in Γ that misclassifies the fewest planes (e.g. mode 1
-    above Γ0 or mode 2 below it). The
-    bracket ``(lo, hi)`` is the pair of neighbouring measured Γ around the
-    best cut (the lowest one if several are equally good), ``estimate`` its
-    midpoint and ``overlaps`` the number of planes on the wrong side.
-    Returns ``{'gamma0': {...}, 'gamma1': {...}}``, NaN where a mode is missing.
-    """
-    import pandas as pd
-
-    df = pd.DataFrame(rows)
-    if "stability" in df:
-        df = df[df["stability"] == "stable"]
-    df = df.dropna(subset=["gamma", "mode"])
-    out = {}
-    for name, (lo_modes, m_hi) in {"gamma0": ((1,), 2), "gamma1": ((1, 2), 3)}.items():
-        sub = df[df["mode"].isin([*lo_modes, m_hi])].sort_values("gamma")
-        g = sub["gamma"].to_numpy(float)
-        m = np.where(sub["mode"].to_numpy(int) == m_hi, m_hi, 0)
-        m_lo = 0
-        res = {"lo": float("nan"), "hi": float("nan"), "estimate": float("nan"), "overlaps": 0}
-        if (m == m_lo).any() and (m == m_hi).any():
-            errors = [int((m[k:] == m_lo).sum() + (m[:k] == m_hi).sum()) for k in range(1, len(g))]
-            k = 1 + int(np.argmin(errors))
-            lo, hi = float(g[k - 1]), float(g[k])
-            res = {"lo": lo, "hi": hi, "estimate": (lo + hi) / 2, "overlaps": int(min(errors))}
-        out[name] = res
-    return out
