@@ -182,6 +182,7 @@ def stepper(
     f_prev = f.copy()
     t_prev = t
     # sample times are k·dt_sample (never accumulated), due when within 1e-12 of the time reached
+    just_rejected = False  # the last try was rejected: the next accepted step does not grow (Hairer–Wanner)
     k_sample = np.int64(np.round(t_sample / dt_sample))
     t_sample = k_sample * dt_sample
     while t_sample <= t + 1e-12 * max(1.0, abs(t)) and n_samples < max_samples:
@@ -225,6 +226,7 @@ def stepper(
             en = np.inf
         if not ok or en > 1.0:
             n_rej += 1
+            just_rejected = True
             if not ok:
                 dt *= 0.25
             else:
@@ -233,6 +235,7 @@ def stepper(
         f_new, jac_new = rhs_and_jacobian(y_new, level, walls, h, flow, elastic)
         if not np.all(np.isfinite(f_new)):
             n_rej += 1
+            just_rejected = True
             dt *= 0.25
             continue
         n_steps += 1
@@ -240,6 +243,9 @@ def stepper(
         t, y, f, jac = t + dt, y_new, f_new, jac_new
         dt_used = t - t_prev
         fac = 5.0 if en < 1e-12 else min(5.0, max(0.2, 0.9 * en ** (-1.0 / 3.0)))
+        if just_rejected:
+            fac = min(fac, 1.0)
+            just_rejected = False
         dt = min(dt * fac, dt_max)
         if walls and wall_gap(y, h) <= 0.0:
             return (WALL, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)

@@ -18,6 +18,13 @@ import param
 from .flow import QuadraticFlow, poiseuille, simple_shear
 from .units import BEAD_RADIUS, HYDRO_CODE, HYDRO_LEVELS
 
+#: the loosest rtol and atol the near-field levels accept: their lubrication acts across the 0.01-wide gaps
+#: between neighbouring beads, which looser steps do not resolve (N = 10, A = 0.2 at `sd`: the smallest gap is
+#: 0.0076 at rtol 1e-6 and 1e-5, 0.0033 at 3e-5; at 1e-4 beads overlap by 0.36 and steps thrash, 96 % rejected;
+#: docs/performance.md "The integrator's tolerance")
+NEAR_FIELD_MAX_TOL = 1e-5
+NEAR_FIELD_LEVELS = ("sd", "mbsd")
+
 
 class ParameterError(ValueError):
     """A model parameter is outside its allowed range."""
@@ -109,6 +116,14 @@ class FiberModel(param.Parameterized):
                     f"z0 = {self.z0} puts a bead against a wall: with walls every bead must satisfy "
                     f"a < z < h - a, i.e. z0 in ({zmin:.4g}, {zmax:.4g}) for tilt = {self.tilt}"
                 )
+        if self.hydrodynamics in NEAR_FIELD_LEVELS:
+            for name in ("rtol", "atol"):
+                if getattr(self, name) > NEAR_FIELD_MAX_TOL:
+                    raise ParameterError(
+                        f"{name} = {getattr(self, name):g} is too loose for hydrodynamics {self.hydrodynamics!r}: "
+                        f"its lubrication needs the 0.01-wide gaps between beads resolved, "
+                        f"need 1e-12 ≤ {name} ≤ {NEAR_FIELD_MAX_TOL:g} (the default is 1e-6)"
+                    )
         return self
 
     def describe(self) -> dict:

@@ -93,6 +93,9 @@ API_CASES = [
     # integrator settings
     case({"rtol": 0.0}, "rtol", "0", "1e-12"),
     case({"atol": NAN}, "atol", "nan", "1e-12"),
+    # the near-field levels need the 0.01 gaps between beads resolved
+    case({"hydrodynamics": "sd", "rtol": 1e-4}, "rtol", "0.0001", "1e-05"),
+    case({"hydrodynamics": "mbsd", "atol": 3e-5}, "atol", "3e-05", "1e-05"),
 ]
 
 
@@ -102,6 +105,14 @@ def test_api_bad_parameter_is_named_with_value_and_range(params, name, value, rn
         fs.FiberModel(**params).validate()
     assert_names(str(err.value), name, value, rng)
     assert "\n" not in str(err.value)
+
+
+def test_loose_tolerances_are_refused_only_where_lubrication_needs_them():
+    """rtol = atol = 1e-5 is accepted at the near-field levels; 1e-4 at the far-field ones."""
+    for level in ("sd", "mbsd"):
+        fs.FiberModel(hydrodynamics=level, rtol=1e-5, atol=1e-5).validate()
+    for level in ("none", "rpy", "fts"):
+        fs.FiberModel(hydrodynamics=level, rtol=1e-4, atol=1e-4).validate()
 
 
 @pytest.mark.parametrize(
@@ -205,6 +216,7 @@ RUN_CASES = [
     case(["--hydro", "magic"], "hydro", "magic", "none", "rpy", "fts"),
     case(["--hydro", "FTS"], "hydro", "FTS", "none", "rpy", "fts"),
     case(["--rtol", "0"], "rtol", "0", "1e-12"),
+    case(["--hydro", "sd", "--rtol", "1e-4"], "rtol", "0.0001", "1e-05"),
 ]
 
 
