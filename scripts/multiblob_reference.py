@@ -48,7 +48,6 @@ import fibersim as fs
 from fibersim import multiblob as mbl
 from fibersim import stokesian as sdm
 from fibersim.flow import bead_ambient_strain, bead_free_stream
-from fibersim.multiblob import rigid_maps, shell
 from fibersim.rpy import translational_mobility
 from fibersim.units import BEAD_RADIUS, VISCOSITY
 
@@ -77,7 +76,7 @@ def blob_shell(key: int | str) -> tuple[np.ndarray, float]:
     translation exact), "12s" the level's sphere-fitted 12 blobs (translation and stresslet exact)."""
     if key == FITTED:
         return mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS
-    return shell(int(key))
+    return mbl.shell(int(key))
 
 
 def shell_key(text: str) -> int | str:
@@ -88,7 +87,7 @@ def shell_key(text: str) -> int | str:
 @cache
 def _rigid_maps(n_blobs: int | str) -> tuple[np.ndarray, np.ndarray]:
     """For one bead's shell: K (3B, 6) and P (3B, 5) (`fibersim.multiblob.rigid_maps`)."""
-    return rigid_maps(blob_shell(n_blobs)[0])
+    return mbl.rigid_maps(blob_shell(n_blobs)[0])
 
 
 def multiblob_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -> tuple[np.ndarray, np.ndarray]:
