@@ -118,11 +118,12 @@ class FiberModel(param.Parameterized):
                 )
         if self.hydrodynamics in NEAR_FIELD_LEVELS:
             for name in ("rtol", "atol"):
-                if getattr(self, name) > NEAR_FIELD_MAX_TOL:
+                value, p = getattr(self, name), self.param[name]
+                if value > NEAR_FIELD_MAX_TOL:
                     raise ParameterError(
-                        f"{name} = {getattr(self, name):g} is too loose for hydrodynamics {self.hydrodynamics!r}: "
+                        f"{name} = {value:g} is too loose for hydrodynamics {self.hydrodynamics!r}: "
                         f"its lubrication needs the 0.01-wide gaps between beads resolved, "
-                        f"need 1e-12 ≤ {name} ≤ {NEAR_FIELD_MAX_TOL:g} (the default is 1e-6)"
+                        f"need {p.bounds[0]:g} ≤ {name} ≤ {NEAR_FIELD_MAX_TOL:g} (the default is {p.default:g})"
                     )
         return self
 
