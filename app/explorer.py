@@ -28,7 +28,6 @@ the simulation side (one `runner.Run` per fiber, its NetCDF export) in `app.runn
 from __future__ import annotations
 
 import io
-import os
 import threading
 import time
 from collections import deque
@@ -43,7 +42,7 @@ from fibersim.units import HYDRO_LEVELS, PhysicalScale
 
 from . import document, layout, readout, tables
 from .drawing import FLIP_JOBS, Drawing
-from .frames import FRAME_MS, LIVE
+from .frames import DEBUG, FRAME_MS, LIVE
 from .payloads import TRACE_LENGTH, fiber_payload, flip_payload, trace_buffer
 from .playback import Playback
 from .presets import CUSTOM, PRESET_KEYS, PRESETS
@@ -57,7 +56,6 @@ __all__ = ["MODEL_KEYS", "TRACE_LENGTH", "URL_PARAMETERS", "Explorer", "warm_up"
 MODEL_KEYS = ("N", "A", "z0", "walls", "hydrodynamics", "tilt", "side_by_side")
 #: the parameters carried in the served app's URL
 URL_PARAMETERS = ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "side_by_side", "speed")
-_DEBUG = bool(os.environ.get("FIBERSIM_APP_DEBUG"))
 
 
 class Explorer(Playback, Drawing, pn.viewable.Viewer):
@@ -175,7 +173,7 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
         if self._view is not None and self._twin.visible != self.side_by_side:
             self._twin.visible = self.side_by_side  # Panel may render the twin's models now: the normal path
             self._twin_download.visible = self.side_by_side
-        if _DEBUG:
+        if DEBUG:
             print(f"fibersim app: restart at {t0:.3f} took {time.time() - t0:.3f} s", flush=True)
 
     def _restart(self) -> None:

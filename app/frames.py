@@ -5,6 +5,7 @@ periodic callback of a served session (no physics, no plots).
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 import weakref
@@ -22,6 +23,8 @@ MIN_COMPUTE_S = 0.010
 LIVE: weakref.WeakSet = weakref.WeakSet()
 #: with several sessions, the share of the process's time (one interpreter lock) that frames may take
 SESSIONS_SHARE = 0.6
+#: FIBERSIM_APP_DEBUG set: the explorer prints restart times and frame statistics
+DEBUG = bool(os.environ.get("FIBERSIM_APP_DEBUG"))
 
 
 class Governor:

@@ -10,7 +10,6 @@ both when the browser session is destroyed.
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 import traceback
@@ -20,10 +19,18 @@ import panel as pn
 
 from . import document
 from .drawing import FLIP_JOBS, JOB_INTERVAL_S
-from .frames import FRAME_MS, GOVERNOR, LIVE, MAX_COMPUTE_S, MIN_COMPUTE_S, SESSIONS_SHARE, SessionTick, nice_step
+from .frames import (
+    DEBUG,
+    FRAME_MS,
+    GOVERNOR,
+    LIVE,
+    MAX_COMPUTE_S,
+    MIN_COMPUTE_S,
+    SESSIONS_SHARE,
+    SessionTick,
+    nice_step,
+)
 from .runner import warm_up
-
-_DEBUG = bool(os.environ.get("FIBERSIM_APP_DEBUG"))
 
 
 class Playback:
@@ -148,7 +155,7 @@ class Playback:
             if moved:
                 self.stats["tick"].append(time.perf_counter() - now)
                 self._last_frame = now
-            if _DEBUG and self.frames_drawn % 40 == 39:
+            if DEBUG and self.frames_drawn % 40 == 39:
                 st = {k: round(1000 * float(np.mean(list(v)[-40:])), 1) for k, v in self.stats.items() if v}
                 print(
                     f"fibersim app: frames {self.frames_drawn}, mean ms {st}, skipped ticks {self._skips}", flush=True
