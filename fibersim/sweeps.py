@@ -13,7 +13,8 @@ file is written atomically (temporary file, then rename) the moment its cell
 finishes, and ``out.csv`` is rewritten atomically from all cell files after
 each. A rerun reads the folder and skips every finished cell, so an
 interrupted table resumes where it stopped and nothing finished is computed
-again.
+again; it also rebuilds ``out.csv`` when a cell file is newer than it (a cell
+copied in from another table's folder).
 
 Each cell file records what its result depends on besides the cell
 (`fibersim.planes.run_settings`: fibersim version, h, k, l0, rtol, atol and
@@ -168,6 +169,13 @@ class TableStore:
         atomic_write_text(self.path(cell), json.dumps(result.to_dict(), indent=1) + "\n")
         self.rebuild()
 
+    def stale(self) -> bool:
+        """True if ``out.csv`` is missing or older than a cell file (e.g. one copied in by hand)."""
+        if not self.out.exists():
+            return True
+        built = self.out.stat().st_mtime_ns
+        return self.cells_dir.is_dir() and any(p.stat().st_mtime_ns > built for p in self.cells_dir.glob("*.json"))
+
     def rebuild(self) -> None:
         from .tables import results_to_frame, to_csv
 
@@ -247,7 +255,7 @@ def run_table(
     finally:
         if bar is not None:
             bar.close()
-    if not store.out.exists():
+    if store.stale():
         store.rebuild()
     return [store.read(c) for c in cells if store.has(c)]
 

@@ -214,3 +214,22 @@ def test_table_cli_resumes_and_prints_layout(tmp_path, capsys):
     assert main([*args, "--budget", "quick", "--map-flips", "12"]) == 2
     err = capsys.readouterr().err
     assert "map_flips 12" in err and "another --out" in err
+
+
+def test_a_cell_copied_in_by_hand_reaches_the_csv_on_the_next_run(tmp_path):
+    """A rerun with nothing to compute rebuilds out.csv when a cell file is newer than it, and only then."""
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    run_table(CELLS[:1], a, budget="quick", scheduler="sync", runner=runner(), progress=False)
+    run_table(CELLS[1:2], b, budget="quick", scheduler="sync", runner=runner(), progress=False)
+    assert len(read_csv(a)) == 1
+    built = a.stat().st_mtime_ns
+    r = runner()
+    run_table(CELLS[:1], a, budget="quick", scheduler="sync", runner=r, progress=False)
+    assert r.calls == 0 and a.stat().st_mtime_ns == built  # nothing new: the CSV is left as it is
+    name = "N10_A1_walls_fts.json"
+    (tmp_path / "a.cells" / name).write_text((tmp_path / "b.cells" / name).read_text())
+    os.utime(tmp_path / "a.cells" / name, ns=(built + 10**9, built + 10**9))
+    r = runner()
+    run_table(CELLS[:2], a, budget="quick", scheduler="sync", runner=r, progress=False)
+    assert r.calls == 0
+    assert sorted(read_csv(a)["A"]) == [0.2, 1.0]
