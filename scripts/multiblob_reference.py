@@ -69,19 +69,26 @@ def blob_mobility(blobs: np.ndarray, a_blob: float, walls: bool, h: float) -> np
 
 #: the shell key of the level `mbsd`'s sphere-fitted 12-blob shell; an int key is the touching shell `shell(n)`
 FITTED = "12s"
+#: the sphere-fitted 42-blob shell (translation and stresslet exact, rotation 0.982): a check, not the level's
+FITTED_42 = "42s"
 
 
+@cache
 def blob_shell(key: int | str) -> tuple[np.ndarray, float]:
     """Blob offsets and radius of a shell key: 12, 42, 162, 642 the touching shells (`fibersim.multiblob.shell`,
-    translation exact), "12s" the level's sphere-fitted 12 blobs (translation and stresslet exact)."""
+    translation exact), "12s" the level's sphere-fitted 12 blobs and "42s" the fitted 42 blobs (translation and
+    stresslet exact, `fibersim.multiblob.fit_sphere_shell`)."""
     if key == FITTED:
         return mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS
+    if key == FITTED_42:
+        rs, ab = mbl.fit_sphere_shell(42, (0.16 * A, 0.2 * A))
+        return rs * mbl.icosphere(42), ab
     return mbl.shell(int(key))
 
 
 def shell_key(text: str) -> int | str:
-    """A command-line shell key: "12s" or a number of blobs."""
-    return text if text == FITTED else int(text)
+    """A command-line shell key: "12s", "42s" or a number of blobs."""
+    return text if text in (FITTED, FITTED_42) else int(text)
 
 
 @cache

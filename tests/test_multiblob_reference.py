@@ -26,7 +26,7 @@ def bent_fiber() -> np.ndarray:
     return np.column_stack([8 * np.sin(phi), np.zeros(10), 7.9 - 8 * np.cos(phi) + 8 * np.cos(0.3)])
 
 
-@pytest.mark.parametrize("n_blobs", [12, 42, 162, "12s"])
+@pytest.mark.parametrize("n_blobs", [12, 42, 162, "12s", "42s"])
 def test_a_lone_shell_has_the_exact_translational_mobility_and_no_strain_coupling(n_blobs):
     vv, ve = mb.multiblob_resistance(np.zeros((1, 3)), n_blobs, False, 1.0)
     np.testing.assert_allclose(np.diag(vv)[:3], 6 * PE * 0.5, rtol=1e-12)
@@ -47,6 +47,8 @@ def test_the_levels_shell_is_fitted_to_the_spheres_translation_stresslet_and_rot
     assert vv[3, 3] / (8 * PE * 0.125) == pytest.approx(r, rel=1e-12)
     t, r, s = mbl.lone_shell_drags(*mbl.shell(12))
     assert t == pytest.approx(1.0, abs=1e-12) and 0.05 < 1 - r < 0.1 and 0.02 < 1 - s < 0.06
+    t, r, s = mbl.lone_shell_drags(*mb.blob_shell(mb.FITTED_42))  # the fitted 42 blobs: rotation 0.982
+    assert t == pytest.approx(1.0, abs=1e-12) and s == pytest.approx(1.0, abs=1e-12) and 0.01 < 1 - r < 0.03
 
 
 def test_shell_rotation_and_pair_interaction_converge_to_the_exact_sphere():
@@ -87,7 +89,7 @@ def test_the_many_body_change_converges_with_the_shells_and_stays_positive_defin
     pos = bent_fiber()
     sd_vv, _ = mb._vv_ve(mb.sdm.sd_resistance(np.ascontiguousarray(pos), True, H))
     change = {}
-    for n_blobs in (12, mb.FITTED, 42, 162):
+    for n_blobs in (12, mb.FITTED, 42, mb.FITTED_42, 162):
         vv, _ = mb.mbsd_resistance(pos, n_blobs, True, H)
         assert np.linalg.eigvalsh(vv).min() > 0
         change[n_blobs] = vv - sd_vv
@@ -98,6 +100,8 @@ def test_the_many_body_change_converges_with_the_shells_and_stays_positive_defin
     assert d42 < 0.5 * d12 and d42 < 0.25 * size, (d12, d42, size)  # measured: 0.34, 0.094 of 0.454
     d12s = np.abs(change[mb.FITTED] - change[162]).max()  # the level's sphere-fitted shell: nearer than 12 blobs
     assert d42 < d12s < 0.8 * d12, (d12s, d12)
+    d42s = np.abs(change[mb.FITTED_42] - change[162]).max()  # fitted 42 blobs: half the fitted 12's distance
+    assert d42s < 0.6 * d12s, (d42s, d12s)  # measured: 0.104 against 0.207 (touching 42: 0.094)
 
 
 def test_reference_velocities_are_sd_for_a_lone_bead_in_the_flow():
