@@ -5,7 +5,8 @@ pairwise RPY / Rotne–Prager–Blake mobility (`fibersim.rpy`, rescaled to the 
 bead's higher multipoles and their many-body reflections, walls included, to the shell's resolution
 (Usabiaga et al., "Hydrodynamics of suspensions of passive and active rigid particles: a rigid multiblob
 approach", CAMCoS 11, 217, 2016). The shell is calibrated so a lone bead has the exact translational
-mobility 1/(6πηa).
+mobility 1/(6πηa); the keys "12s" (the level `mbsd`'s shell) and "42s" are fitted to the sphere's translational
+and stresslet resistances instead (`fibersim.multiblob.fit_sphere_shell`).
 
 Combined with the `sd` level (``MB-SD``): the `sd` resistance plus the shells' *irreducible many-body*
 part minus the FTS far field's,
