@@ -156,20 +156,27 @@ def lone_shell_drags(offsets: np.ndarray, a_blob: float) -> tuple[float, float, 
     )
 
 
+#: per shell, the blob radii (diameters) that bracket the stresslet root `fit_sphere_shell` takes by default: for
+#: 12 blobs the only root between the touching shell's 0.42 a and 0.85 a (blobs overlap); for 42 the one of three
+#: with the best rotation (0.982; blobs nearly touching; the others give about 1.2 and 0.77)
+STRESSLET_ROOT_BRACKET = {12: (0.5 * _A, 0.6 * _A), 42: (0.16 * _A, 0.2 * _A)}
+
+
 def fit_sphere_shell(n_blobs: int = 12, blob_radius_range: tuple[float, float] | None = None) -> tuple[float, float]:
     """Shell radius and blob radius (diameters) of the icosahedral shell whose lone translational and stresslet
     resistances are the exact sphere's (`lone_shell_drags` = (1, ·, 1)).
 
     For each blob radius the shell radius is solved for the translation; the blob radius is then the root of
-    the stresslet's error in ``blob_radius_range`` (diameters; default [0.5 a, 0.6 a], for 12 blobs the only
-    root between the touching shell's 0.42 a and 0.85 a; blobs overlap). For 12 blobs the rotational drag is then
-    within 0.1 % of the sphere's as well; for 42 blobs the root in [0.16 a, 0.2 a] (blobs nearly touching) has it
-    at 0.982. The level's constants `SHELL_RADIUS`, `BLOB_RADIUS` are ``fit_sphere_shell(12)`` (tests hold them).
+    the stresslet's error in ``blob_radius_range`` (diameters; default `STRESSLET_ROOT_BRACKET` [n_blobs]). For 12
+    blobs the rotational drag is then within 0.1 % of the sphere's as well, for 42 blobs at 0.982. The level's
+    constants `SHELL_RADIUS`, `BLOB_RADIUS` are ``fit_sphere_shell(12)`` (tests hold them).
     """
     from scipy.optimize import brentq
 
+    if blob_radius_range is None and n_blobs not in STRESSLET_ROOT_BRACKET:
+        raise ValueError(f"n_blobs = {n_blobs} has no default bracket: give blob_radius_range (diameters)")
     u = icosphere(n_blobs)
-    lo, hi = blob_radius_range if blob_radius_range is not None else (0.5 * _A, 0.6 * _A)
+    lo, hi = blob_radius_range if blob_radius_range is not None else STRESSLET_ROOT_BRACKET[n_blobs]
 
     def radius_for(ab: float) -> float:
         return brentq(lambda rs: lone_shell_drags(rs * u, ab)[0] - 1.0, 0.3 * _A, 1.5 * _A, xtol=1e-16, rtol=1e-15)

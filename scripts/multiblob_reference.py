@@ -82,7 +82,7 @@ def blob_shell(key: int | str) -> tuple[np.ndarray, float]:
     if key == FITTED:
         return mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS
     if key == FITTED_42:
-        rs, ab = mbl.fit_sphere_shell(42, (0.16 * A, 0.2 * A))
+        rs, ab = mbl.fit_sphere_shell(42)
         return rs * mbl.icosphere(42), ab
     return mbl.shell(int(key))
 
