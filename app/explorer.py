@@ -38,7 +38,7 @@ import panel as pn
 import param
 
 import fibersim as fs
-from fibersim.units import HYDRO_LEVELS, PhysicalScale
+from fibersim.units import LIVE_LEVELS, PhysicalScale
 
 from . import document, layout, readout, tables
 from .drawing import FLIP_JOBS, Drawing
@@ -67,7 +67,7 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
     z0 = param.Number(10.0, softbounds=(0.5, 49.5), doc="initial height of the fiber's centre (channel 0 … 50)")
     tilt = param.Number(0.0, softbounds=(-90.0, 90.0), doc="initial angle to the flow (degrees)")
     walls = param.Boolean(True, doc="walls at z = 0 and z = h")
-    hydrodynamics = param.Selector(default="fts", objects=list(HYDRO_LEVELS), doc="hydrodynamic level")
+    hydrodynamics = param.Selector(default="fts", objects=list(LIVE_LEVELS), doc="hydrodynamic level")
     side_by_side = param.Boolean(False, doc="run the same fiber with and without walls")
     speed = param.Number(2000.0, bounds=(10.0, 20000.0), doc="simulated time per second of play (t0/s)")
     channel_um = param.Number(250.0, bounds=(1.0, 1e5), doc="physical channel width h (µm)")

@@ -50,7 +50,7 @@ def main() -> None:
     ref = args.levels[0]
     for lv in args.levels:
         print(
-            f"{lv:5s} {1e3 * per_eval[lv]:7.3f} ms/evaluation ({per_eval[lv] / per_eval[ref]:5.1f}× {ref}), "
+            f"{lv:6s} {1e3 * per_eval[lv]:7.3f} ms/evaluation ({per_eval[lv] / per_eval[ref]:5.1f}× {ref}), "
             f"{max(rates[lv]):7.0f} t0/s ({max(rates[ref]) / max(rates[lv]):5.1f}× slower than {ref})"
         )
 

@@ -316,7 +316,17 @@ def stepper_mbsd(
     )
 
 
-STEPPER_AT_LEVEL = (stepper_none, stepper_rpy, stepper_fts, stepper_sd, stepper_mbsd)
+@nb.njit(cache=True, error_model="numpy")
+def stepper_mbsd42(
+    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+):
+    """`stepper` at the ``mbsd42`` level."""
+    return stepper(
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 5, walls, h, flow, elastic, rtol, atol, dt_max
+    )
+
+
+STEPPER_AT_LEVEL = (stepper_none, stepper_rpy, stepper_fts, stepper_sd, stepper_mbsd, stepper_mbsd42)
 
 
 def advance(

@@ -23,7 +23,7 @@ from .units import BEAD_RADIUS, HYDRO_CODE, HYDRO_LEVELS
 #: 0.0076 at rtol 1e-6 and 1e-5, 0.0033 at 3e-5; at 1e-4 beads overlap by 0.36 and the steps thrash, 75× as many;
 #: docs/performance.md "The integrator's tolerance")
 NEAR_FIELD_MAX_TOL = 1e-5
-NEAR_FIELD_LEVELS = ("sd", "mbsd")
+NEAR_FIELD_LEVELS = ("sd", "mbsd", "mbsd42")
 
 
 class ParameterError(ValueError):
@@ -50,7 +50,10 @@ class FiberModel(param.Parameterized):
     hydrodynamics = param.Selector(
         default="fts",
         objects=list(HYDRO_LEVELS),
-        doc="hydrodynamic level: none, rpy, fts, sd (fts + lubrication), mbsd (sd + many-body part of 12-blob shells)",
+        doc=(
+            "hydrodynamic level: none, rpy, fts, sd (fts + lubrication), mbsd (sd + many-body part of 12-blob "
+            "shells), mbsd42 (the same with 42-blob shells: ~17× mbsd's cost)"
+        ),
     )
     ambient = param.Selector(
         default="poiseuille",

@@ -1,5 +1,5 @@
-"""Level ``mbsd``: the ``sd`` level plus the many-body hydrodynamics of rigid 12-blob beads
-(docs/model.md §3, the ``mbsd`` row, added by fibersim; issue 8; docs/validation.md §3c).
+"""Levels ``mbsd`` and ``mbsd42``: the ``sd`` level plus the many-body hydrodynamics of rigid 12-blob (42-blob)
+beads (docs/model.md §3, the ``mbsd`` row, added by fibersim; issue 8; docs/validation.md §3c).
 
 Each bead of radius a is also a rigid shell of 12 blobs (an icosahedron; `icosphere`) whose pairwise RPY /
 Rotne–Prager–Blake blob mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the beads' higher
@@ -27,6 +27,12 @@ The sphere-fitted shell keeps 0.26–0.94 of the touching shell's plane shifts (
 (`scripts/multiblob_reference.py --blobs 12s`, `scripts/chain_tumbling.py`).
 Cost: one dense solve of the 36N blob mobility per evaluation (~10–20× ``sd``, docs/performance.md); the beads are
 force-given, torque-free and rigid as in ``sd``.
+
+``mbsd42`` is the same level with sphere-fitted 42-blob shells (`SHELL_42S`; translation and stresslet exact,
+rotation 0.982). It resolves the many-body change as 162 touching blobs do (first flips, a rigid chain's
+tumbling; docs/validation.md §3c "Fifteenth session"), for a dense solve of the 126N blob mobility: ~17× ``mbsd``,
+~200× ``sd``. A check of the resolution for long runs, too slow for the app. The kernels take the shell as an
+argument (`shell_constants`); each level's entry points freeze theirs in.
 """
 
 from __future__ import annotations
@@ -191,43 +197,62 @@ def fit_sphere_shell(n_blobs: int = 12, blob_radius_range: tuple[float, float] |
 SHELL_BLOBS = 12
 SHELL_RADIUS, BLOB_RADIUS = 0.3280249277425668, 0.28136451430794557
 SHELL_OFFSETS = SHELL_RADIUS * icosphere(SHELL_BLOBS)
-_SCALE = _A / BLOB_RADIUS  # M(r; a_b) = s M(r s; a), s = a / a_b: the mobility is of degree −1 in lengths
-_K1, _P1 = rigid_maps(SHELL_OFFSETS)
-_KP1 = np.ascontiguousarray(np.hstack([_K1, _P1]))  # (3B, 11)
-#: a lone free shell's blob mobility (3B, 3B), its Cholesky factor's inverse, and L0⁻¹ [K P] (3B, 11):
-#: a free pair's diagonal blocks, constant, so `free_pair_shells_resistance` factors only their Schur complement
-_M0 = _free_rpy(SHELL_OFFSETS, BLOB_RADIUS)
-_L0INV = np.ascontiguousarray(np.linalg.inv(np.linalg.cholesky(_M0)))
-_Y0 = np.ascontiguousarray(_L0INV @ _KP1)
-_G0 = np.ascontiguousarray(_Y0.T @ _Y0)  # the lone free shell's resistance Kᵀ M0⁻¹ [K P] rows, (11, 11)
-#: a free lone shell's (U, Ω) rows minus the exact sphere's, (6, 11): the same for every bead, every call
-_LONE_FREE = _G0[:6].copy()
-_LONE_FREE[:3, :3] -= 6.0 * _PE * _A * np.eye(3)
-_LONE_FREE[3:6, 3:6] -= 8.0 * _PE * _A**3 * np.eye(3)
+#: level ``mbsd42``'s shell: 42 blobs fitted to the sphere (`fit_sphere_shell(42)`): translation and stresslet
+#: exact, rotation 0.982; it resolves the many-body change as 162 touching blobs do (docs/validation.md §3c)
+SHELL42_BLOBS = 42
+SHELL42_RADIUS, BLOB42_RADIUS = 0.46871221540003133, 0.09178169859211867
+
+
+def shell_constants(offsets: np.ndarray, a_blob: float) -> tuple:
+    """What the compiled kernels need of a shell with blob offsets (B, 3) and blob radius a_blob (diameters).
+
+    ``(s, offsets, KP, L0⁻¹, Y0, G0, lone_free)``: s = a / a_b, the rescaling M(r; a_b) = s M(r s; a) (the
+    mobility is of degree −1 in lengths); KP = [K P] (3B, 11) the rigid motions' and basis strains' blob
+    velocities; L0⁻¹ (3B, 3B) the inverse Cholesky factor of a lone free shell's blob mobility M0; Y0 = L0⁻¹ KP;
+    G0 = Y0ᵀY0 (11, 11) the lone free shell's resistance; lone_free (6, 11) its (U, Ω) rows minus the exact
+    sphere's. M0 is a free pair's constant diagonal block, so `free_pair_shells_resistance` factors only the
+    Schur complement.
+    """
+    k1, p1 = rigid_maps(offsets)
+    kp = np.ascontiguousarray(np.hstack([k1, p1]))
+    l0inv = np.ascontiguousarray(np.linalg.inv(np.linalg.cholesky(_free_rpy(offsets, a_blob))))
+    y0 = np.ascontiguousarray(l0inv @ kp)
+    g0 = np.ascontiguousarray(y0.T @ y0)
+    lone_free = g0[:6].copy()
+    lone_free[:3, :3] -= 6.0 * _PE * _A * np.eye(3)
+    lone_free[3:6, 3:6] -= 8.0 * _PE * _A**3 * np.eye(3)
+    return (_A / a_blob, np.ascontiguousarray(offsets), kp, l0inv, y0, g0, lone_free)
+
+
+#: the shells of the levels ``mbsd`` and ``mbsd42``, as the kernels take them (`shell_constants`)
+SHELL_12S = shell_constants(SHELL_OFFSETS, BLOB_RADIUS)
+SHELL_42S = shell_constants(SHELL42_RADIUS * icosphere(SHELL42_BLOBS), BLOB42_RADIUS)
 
 # ----------------------------------------------------------------------------- compiled kernels
 
 
 @nb.njit(cache=True, error_model="numpy")
-def blob_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
-    """Blob mobility (36N, 36N) of the beads' 12-blob shells at bead centres pos (N, 3), with the walls' images."""
+def blob_mobility(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
+    """Blob mobility (3BN, 3BN) of the beads' B-blob shells (`shell_constants`) at bead centres pos (N, 3), walls'
+    images included."""
+    scale, offsets = shell[0], shell[1]
     n = pos.shape[0]
-    nb_ = SHELL_OFFSETS.shape[0]
+    nb_ = offsets.shape[0]
     blobs = np.empty((n * nb_, 3))
     for i in range(n):
         for b in range(nb_):
             for k in range(3):
-                blobs[nb_ * i + b, k] = (pos[i, k] + SHELL_OFFSETS[b, k]) * _SCALE
-    return _SCALE * translational_mobility(blobs, walls, h * _SCALE)
+                blobs[nb_ * i + b, k] = (pos[i, k] + offsets[b, k]) * scale
+    return scale * translational_mobility(blobs, walls, h * scale)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def shells_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+def shells_resistance(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
     """The shells' resistance on the (U, Ω) rows, (6N, 11N): columns (U, Ω) bead-major, then E bead-major.
 
     ``Kᵀ M_blob⁻¹ [K P]``: the (U, Ω)–(U, Ω) block R_VV in columns 0 … 6N − 1, the (U, Ω)–E∞ block R_VE after.
     """
-    return _block_gram_rows(blob_mobility(pos, walls, h), _KP1, pos.shape[0])
+    return _block_gram_rows(blob_mobility(pos, walls, h, shell), shell[2], pos.shape[0])
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -270,24 +295,25 @@ def _block_gram_rows(m: np.ndarray, kp: np.ndarray, n: int) -> np.ndarray:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def free_pair_shells_resistance(rvec: np.ndarray) -> np.ndarray:
+def free_pair_shells_resistance(rvec: np.ndarray, shell: tuple) -> np.ndarray:
     """`shells_resistance` (12, 22) of a free pair of shells at separation rvec (3,) (bead 0 → bead 1).
 
     The pair's blob mobility is [[M0, C], [Cᵀ, M0]] with M0 the constant lone shell's: with W = L0⁻¹ C,
     the Schur complement S = M0 − WᵀW = Ls Lsᵀ and V = Ls⁻¹ [−Wᵀ Y0, K P], the resistance is
     diag(Y0ᵀY0, 0) + VᵀV: one 36 × 36 Cholesky per pair instead of a 72 × 72 one.
     """
-    nb3 = _KP1.shape[0]
+    kp, l0inv, y0, g0 = shell[2], shell[3], shell[4], shell[5]
+    nb3 = kp.shape[0]
     two = np.zeros((2, 3))
     for k in range(3):
         two[1, k] = rvec[k]
-    m = blob_mobility(two, False, 1.0)
-    w = _L0INV @ np.ascontiguousarray(m[:nb3, nb3:])
+    m = blob_mobility(two, False, 1.0, shell)
+    w = l0inv @ np.ascontiguousarray(m[:nb3, nb3:])
     s = np.ascontiguousarray(m[nb3:, nb3:]) - w.T @ w
     ls = np.linalg.cholesky(s)
     rhs = np.empty((nb3, 22))
-    rhs[:, :11] = -(w.T @ _Y0)
-    rhs[:, 11:] = _KP1
+    rhs[:, :11] = -(w.T @ y0)
+    rhs[:, 11:] = kp
     for r in range(nb3):  # forward substitution: rhs ← Ls⁻¹ rhs
         for c in range(22):
             acc = rhs[r, c]
@@ -297,7 +323,7 @@ def free_pair_shells_resistance(rvec: np.ndarray) -> np.ndarray:
     loc = rhs.T @ rhs  # (22, 22) in shell-major order: shell p's [U Ω E] at 11 p … 11 p + 10
     for a in range(11):
         for b in range(11):
-            loc[a, b] += _G0[a, b]
+            loc[a, b] += g0[a, b]
     out = np.empty((12, 22))
     for p in range(2):
         for a in range(6):
@@ -333,18 +359,18 @@ def _add_block(dst: np.ndarray, src: np.ndarray, beads: np.ndarray, n_dst: int, 
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
     """R_mb − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_pairs [two-body part, mb − ff], (U, Ω) rows (6N, 11N)."""
     n = pos.shape[0]
-    d = shells_resistance(pos, walls, h)
+    d = shells_resistance(pos, walls, h, shell)
     one = np.zeros((1, 3))
-    lone_free = _LONE_FREE
+    lone_free = shell[6]
     idx = np.empty(1, dtype=np.int64)
     for i in range(n):
         idx[0] = i
         if walls:
             one[0, 2] = pos[i, 2]
-            lone = shells_resistance(one, True, h) - _far_field_rows(one, True, h)
+            lone = shells_resistance(one, True, h, shell) - _far_field_rows(one, True, h)
             _add_block(d, lone, idx, n, -1.0)
         else:
             _add_block(d, lone_free, idx, n, -1.0)
@@ -356,7 +382,7 @@ def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
             for k in range(3):
                 two[1, k] = pos[j, k] - pos[i, k]
             pair_far_field_resistance(two[1], r22)
-            part = free_pair_shells_resistance(two[1]) - uo_rows(r22, 2)
+            part = free_pair_shells_resistance(two[1], shell) - uo_rows(r22, 2)
             for p in range(2):
                 idx[0] = p
                 _add_block(part, lone_free, idx, 2, -1.0)
@@ -366,20 +392,21 @@ def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def many_body_part(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
+def many_body_part(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
     """ΔR (6N, 11N): the shells' irreducible many-body part minus the FTS far field's, (U, Ω) rows.
 
     ``(R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_pairs [two-body part, mb − ff]`` (module docstring).
     """
-    return _shells_beyond_pairs(pos, walls, h) - _far_field_rows(pos, walls, h)
+    return _shells_beyond_pairs(pos, walls, h, shell) - _far_field_rows(pos, walls, h)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def mbsd_rows(pos: np.ndarray, walls: bool, h: float) -> tuple:
-    """R_MBSD on the (U, Ω) rows: R_VV (6N, 6N) and R_VE (6N, 5N), Jeffrey–Onishi convention (as `sd`)."""
+def mbsd_rows(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> tuple:
+    """R_MBSD on the (U, Ω) rows with the beads resolved as ``shell``: R_VV (6N, 6N) and R_VE (6N, 5N),
+    Jeffrey–Onishi convention (as `sd`)."""
     n = pos.shape[0]
     lmat = sd_lubrication(pos, walls, h)
-    r = _shells_beyond_pairs(pos, walls, h) + uo_rows(lmat, n)  # R_SD − R_ff = L
+    r = _shells_beyond_pairs(pos, walls, h, shell) + uo_rows(lmat, n)  # R_SD − R_ff = L
     rvv = np.empty((6 * n, 6 * n))
     for a in range(6 * n):
         for b in range(a, 6 * n):
@@ -390,17 +417,19 @@ def mbsd_rows(pos: np.ndarray, walls: bool, h: float) -> tuple:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def mbsd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
-    """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``mbsd`` level."""
-    rvv, rve = mbsd_rows(pos, walls, h)
+def shells_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray, shell: tuple) -> tuple:
+    """Bead mobility (3N, 3N) and ambient bead velocity (3N,) of R_MBSD with the beads resolved as ``shell``."""
+    rvv, rve = mbsd_rows(pos, walls, h, shell)
     return bead_mobility_from_rows(rvv, rve, pos, flow)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def mbsd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
-    """Bead velocities (N, 3) at the ``mbsd`` level under forces (N, 3): V = R_VV⁻¹ ([F; 0] + R_VE E∞)."""
+def shells_velocity(
+    pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray, shell: tuple
+) -> np.ndarray:
+    """Bead velocities (N, 3) of R_MBSD with the beads resolved as ``shell``: V = R_VV⁻¹ ([F; 0] + R_VE E∞)."""
     n = pos.shape[0]
-    rvv, rve = mbsd_rows(pos, walls, h)
+    rvv, rve = mbsd_rows(pos, walls, h, shell)
     b = rve @ bead_ambient_strain(pos, flow)
     for i in range(n):
         for k in range(3):
@@ -411,3 +440,31 @@ def mbsd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flo
         for k in range(3):
             u[i, k] = v[6 * i + k] + u[i, k]
     return u
+
+
+# The two levels: the same kernels (one compiled specialisation: both shells have the same types), each with
+# its shell frozen in as a constant.
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mbsd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``mbsd`` level (fitted 12-blob shells)."""
+    return shells_mobility_and_ambient(pos, walls, h, flow, SHELL_12S)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mbsd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """Bead velocities (N, 3) at the ``mbsd`` level under forces (N, 3)."""
+    return shells_velocity(pos, force, walls, h, flow, SHELL_12S)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mbsd42_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``mbsd42`` level (fitted 42-blob shells)."""
+    return shells_mobility_and_ambient(pos, walls, h, flow, SHELL_42S)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def mbsd42_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
+    """Bead velocities (N, 3) at the ``mbsd42`` level under forces (N, 3)."""
+    return shells_velocity(pos, force, walls, h, flow, SHELL_42S)

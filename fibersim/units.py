@@ -15,8 +15,11 @@ VISCOSITY = 1.0 / math.pi
 MU0 = 1.0 / (6.0 * math.pi * VISCOSITY * BEAD_RADIUS)
 
 #: hydrodynamic levels, in order of increasing physics; codes used by the kernels
-HYDRO_LEVELS = ("none", "rpy", "fts", "sd", "mbsd")
+HYDRO_LEVELS = ("none", "rpy", "fts", "sd", "mbsd", "mbsd42")
 HYDRO_CODE = {name: i for i, name in enumerate(HYDRO_LEVELS)}
+#: the levels fast enough to watch live (N = 10: `mbsd` ~200 time units per second, `mbsd42` ~8, a flip ~700):
+#: the app's choices; `mbsd42`, the resolution check, is for the command line and Python
+LIVE_LEVELS = HYDRO_LEVELS[:5]
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@
   (`stokesian.py`).
 * ``mbsd`` (4): ``sd`` plus the many-body hydrodynamics (three beads and more, a pair
   with a wall) of beads resolved as rigid, sphere-fitted 12-blob shells (`multiblob.py`).
+* ``mbsd42`` (5): ``mbsd`` with sphere-fitted 42-blob shells: the resolution check, ~17× ``mbsd``'s cost.
 
 The ambient flow is passed as its coefficients ``flow = (c0, c1, c2)`` of
 ``v0x = c0 + c1 z + c2 z²`` (see `flow.py`). Positions (N, 3), forces (N, 3),
@@ -30,7 +31,7 @@ from numba import types
 from numba.extending import overload
 
 from .flow import bead_ambient_strain, bead_free_stream
-from .multiblob import mbsd_mobility_and_ambient, mbsd_velocity
+from .multiblob import mbsd42_mobility_and_ambient, mbsd42_velocity, mbsd_mobility_and_ambient, mbsd_velocity
 from .rpy import translational_mobility
 from .stokesian import sd_mobility_and_ambient, sd_velocity
 from .stresslets import cholesky_solve, forward_substitute, stresslet_matrices
@@ -105,7 +106,7 @@ def fts_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow
 # the run-time dispatch over all levels.
 
 
-_BAD_LEVEL = "hydrodynamic level (code) is not one of 0 none, 1 rpy, 2 fts, 3 sd, 4 mbsd"
+_BAD_LEVEL = "hydrodynamic level (code) is not one of 0 none, 1 rpy, 2 fts, 3 sd, 4 mbsd, 5 mbsd42"
 #: the kernels of each level, indexed by `fibersim.units.HYDRO_CODE`
 MOBILITY_AT_LEVEL = (
     free_draining_mobility_and_ambient,
@@ -113,8 +114,9 @@ MOBILITY_AT_LEVEL = (
     fts_mobility_and_ambient,
     sd_mobility_and_ambient,
     mbsd_mobility_and_ambient,
+    mbsd42_mobility_and_ambient,
 )
-VELOCITY_AT_LEVEL = (free_draining_velocity, rpy_velocity, fts_velocity, sd_velocity, mbsd_velocity)
+VELOCITY_AT_LEVEL = (free_draining_velocity, rpy_velocity, fts_velocity, sd_velocity, mbsd_velocity, mbsd42_velocity)
 
 
 def _check_level(level: int) -> None:
@@ -159,6 +161,8 @@ def _mobility_at_overload(pos, level, walls, h, flow):
             return fts_mobility_and_ambient(pos, walls, h, flow)
         if level == 4:
             return mbsd_mobility_and_ambient(pos, walls, h, flow)
+        if level == 5:
+            return mbsd42_mobility_and_ambient(pos, walls, h, flow)
         raise ValueError(_BAD_LEVEL)
 
     return any_level
@@ -182,6 +186,8 @@ def _velocity_at_overload(pos, force, level, walls, h, flow):
             return fts_velocity(pos, force, walls, h, flow)
         if level == 4:
             return mbsd_velocity(pos, force, walls, h, flow)
+        if level == 5:
+            return mbsd42_velocity(pos, force, walls, h, flow)
         raise ValueError(_BAD_LEVEL)
 
     return any_level

@@ -89,7 +89,7 @@ def main() -> None:
     ap.add_argument("--l0", type=float, default=fs.FiberModel.param.l0.default)
     ap.add_argument("--blobs", type=mb.shell_key, nargs="*", default=[12, 42, 162], help='shells; "12s": the level\'s')
     args = ap.parse_args()
-    rows = [(lv, package_response(lv)) for lv in ("rpy", "fts", "sd", "mbsd")]
+    rows = [(lv, package_response(lv)) for lv in ("rpy", "fts", "sd", "mbsd", "mbsd42")]
     rows += [(f"MB-SD {b} blobs", reference_response(b)) for b in args.blobs]
     print(f"rigid straight chain, N = {args.N}, l0 = {args.l0}, free space, simple shear (γ̇ = 1)\n")
     print("| level | Ω(0)/γ̇ | Ω(π/2)/γ̇ | sum | r_e | τ γ̇ | τ/τ_J (r_e = N) | s |")

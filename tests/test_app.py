@@ -152,6 +152,14 @@ def test_wall_contact_is_a_clear_message(explorer):
     assert not explorer._alert.visible and explorer.time == 0.0
 
 
+def test_the_level_selector_offers_the_live_levels_only(explorer):
+    """The app lists the levels that run live; `mbsd42` (~8 time units per second at N = 10) is refused by name."""
+    assert explorer.param.hydrodynamics.objects == ["none", "rpy", "fts", "sd", "mbsd"]
+    assert "mbsd42" in fs.units.HYDRO_LEVELS
+    with pytest.raises(ValueError, match="mbsd42"):
+        explorer.hydrodynamics = "mbsd42"
+
+
 @pytest.mark.parametrize("level", ["sd", "mbsd"])
 def test_the_same_start_at_sd_flips_clear_of_the_wall(explorer, level):
     """The near-field levels in the app: the start that touches the wall at fts (above) flips without contact."""

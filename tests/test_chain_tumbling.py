@@ -67,3 +67,13 @@ def test_many_body_hydrodynamics_slows_the_rigid_chain_less_as_the_shells_are_re
     r42 = ct.jeffery(10, L0, ct.reference_response(42))["tau"]
     assert lv == pytest.approx(r12s, rel=1e-9)
     assert sd < r12s < r42 < r12
+
+
+def test_the_mbsd42_level_is_the_reference_with_the_fitted_42_blob_shell():
+    """`mbsd42` (compiled) = the reference MB-SD with the sphere-fitted 42-blob shell; it slows the rigid chain
+    less than `mbsd`'s fitted 12 blobs do (measured many-body part of τ/τ_J: 0.115 against 0.130)."""
+    sd = ct.jeffery(10, L0, ct.package_response("sd"))["tau"]
+    lv12 = ct.jeffery(10, L0, ct.package_response("mbsd"))["tau"]
+    lv42 = ct.jeffery(10, L0, ct.package_response("mbsd42"))["tau"]
+    assert lv42 == pytest.approx(ct.jeffery(10, L0, ct.reference_response(ct.mb.FITTED_42))["tau"], rel=1e-9)
+    assert sd < lv42 < lv12

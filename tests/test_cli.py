@@ -38,6 +38,17 @@ def test_run_at_sd_from_near_the_wall_flips_without_contact(capsys, level):
     assert code == 0 and data["event"] == "t_end" and len(data["flips"]) >= 1
 
 
+def test_run_at_mbsd42_keeps_clear_of_the_wall_where_fts_touches_it(capsys):
+    """`--hydro mbsd42` (42-blob shells) from the command line: N = 5 started at z0 = 2, tilted 10°, touches the
+    wall at fts (t ≈ 281) and stays clear to t = 300 with the near field (~20 s)."""
+    base = ["run", "--N", "5", "--A", "1", "--z0", "2", "--tilt", "10", "--t-end", "300", "--quiet", "--json"]
+    main([*base, "--hydro", "fts"])
+    far = json.loads(capsys.readouterr().out)
+    assert main([*base, "--hydro", "mbsd42"]) == 0
+    near = json.loads(capsys.readouterr().out)
+    assert far["event"] == "wall_contact" and near["event"] == "t_end"
+
+
 @pytest.mark.parametrize(
     "args, word",
     [

@@ -5,6 +5,7 @@ level never waits for another's (the ``sd`` kernels are about two thirds of a fu
 """
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -30,16 +31,20 @@ PROBE = textwrap.dedent(
     pos = np.array([[0.0, 0.0, 10.0], [1.01, 0.0, 10.0]])
     u = free_draining(pos, np.zeros((2, 3)), np.array([0.0, 0.08, -0.0016]))
     compiled = {name: len(getattr(v, name).signatures) for name in
-                ("free_draining_velocity", "rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity")}
+                ("free_draining_velocity", "rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity",
+                 "mbsd42_velocity")}
     print(json.dumps({"compiled": compiled, "u": u[0, 0]}))
     """
 )
 
 
-def test_a_constant_level_compiles_that_level_only():
-    out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True).stdout
+def test_a_constant_level_compiles_that_level_only(tmp_path):
+    # an empty numba cache: a cached caller loads without registering its callees' signatures, so on a warm
+    # cache the count would read 0 for the level that did run
+    env = os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True, env=env).stdout
     res = json.loads(out.splitlines()[-1])
-    others = ("rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity")
+    others = ("rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity", "mbsd42_velocity")
     assert res["compiled"] == {"free_draining_velocity": 1} | dict.fromkeys(others, 0)
     assert res["u"] == pytest.approx(0.08 * 10.0 - 0.0016 * 100.0)  # v0 at z = 10, no force
 
@@ -50,7 +55,7 @@ def test_a_bad_level_code_is_an_error_naming_the_levels(compiled_constant):
     def bad(pos):
         return fs.velocity.bead_velocity(pos, np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
 
-    with pytest.raises(ValueError, match=r"not one of 0 none, 1 rpy, 2 fts, 3 sd, 4 mbsd"):
+    with pytest.raises(ValueError, match=r"not one of 0 none, 1 rpy, 2 fts, 3 sd, 4 mbsd, 5 mbsd42"):
         if compiled_constant:
             bad(np.zeros((1, 3)))
         else:

@@ -48,6 +48,7 @@ def test_the_levels_shell_is_fitted_to_the_spheres_translation_stresslet_and_rot
     t, r, s = mbl.lone_shell_drags(*mbl.shell(12))
     assert t == pytest.approx(1.0, abs=1e-12) and 0.05 < 1 - r < 0.1 and 0.02 < 1 - s < 0.06
     t, r, s = mbl.lone_shell_drags(*mb.blob_shell(mb.FITTED_42))  # the fitted 42 blobs: rotation 0.982
+    np.testing.assert_allclose(mbl.fit_sphere_shell(42), (mbl.SHELL42_RADIUS, mbl.BLOB42_RADIUS), rtol=1e-12)
     assert t == pytest.approx(1.0, abs=1e-12) and s == pytest.approx(1.0, abs=1e-12) and 0.01 < 1 - r < 0.03
 
 
@@ -133,19 +134,22 @@ def test_window_corrections_count_each_cluster_once_and_converge_with_the_width(
 # ----------------------------------------------------------------------------- the `mbsd` level (compiled)
 
 
-@pytest.mark.parametrize("walls", [True, False])
-def test_the_mbsd_level_is_the_reference_mb_sd(walls):
+@pytest.mark.parametrize(
+    "walls, key, shell", [(True, "12s", "SHELL_12S"), (False, "12s", "SHELL_12S"), (True, "42s", "SHELL_42S")]
+)
+def test_the_mbsd_level_is_the_reference_mb_sd(walls, key, shell):
     """`fibersim.multiblob` (numba) against the script's Python + BLAS MB-SD with the level's shell, walls or
-    none."""
+    none: `mbsd`'s fitted 12 blobs and `mbsd42`'s fitted 42."""
     from fibersim import multiblob as mbl
 
+    sh = getattr(mbl, shell)
     pos = np.ascontiguousarray(bent_fiber())
-    dvv, dve = mb.many_body_part(pos, mb.FITTED, walls, H)
-    d = mbl.many_body_part(pos, walls, H)
+    dvv, dve = mb.many_body_part(pos, key, walls, H)
+    d = mbl.many_body_part(pos, walls, H, sh)
     np.testing.assert_allclose(d[:, :60], dvv, rtol=0, atol=1e-12 * np.abs(dvv).max())
     np.testing.assert_allclose(d[:, 60:], dve, rtol=0, atol=1e-12 * np.abs(dve).max())
-    vv, ve = mb.mbsd_resistance(pos, mb.FITTED, walls, H)
-    rvv, rve = mbl.mbsd_rows(pos, walls, H)
+    vv, ve = mb.mbsd_resistance(pos, key, walls, H)
+    rvv, rve = mbl.mbsd_rows(pos, walls, H, sh)
     np.testing.assert_allclose(rvv, vv, rtol=0, atol=1e-13 * np.abs(vv).max())
     np.testing.assert_allclose(rve, ve, rtol=0, atol=1e-13 * np.abs(ve).max())
 
@@ -159,14 +163,16 @@ def test_the_mbsd_level_is_the_reference_mb_sd(walls):
     ],
 )
 def test_the_mbsd_mobility_is_sd_below_three_bodies(pos, walls):
+    """`mbsd` and `mbsd42` add nothing to `sd` for one bead with the walls or a free pair."""
     from fibersim import multiblob as mbl
     from fibersim.stokesian import sd_mobility_and_ambient
 
     flow = np.array([0.0, 0.08, -0.0016])
-    m, u = mbl.mbsd_mobility_and_ambient(pos, walls, H, flow)
     m_sd, u_sd = sd_mobility_and_ambient(pos, walls, H, flow)
-    np.testing.assert_allclose(m, m_sd, rtol=0, atol=1e-12 * np.abs(m_sd).max())
-    np.testing.assert_allclose(u, u_sd, rtol=0, atol=1e-12 * np.abs(u_sd).max())
+    for level in (mbl.mbsd_mobility_and_ambient, mbl.mbsd42_mobility_and_ambient):
+        m, u = level(pos, walls, H, flow)
+        np.testing.assert_allclose(m, m_sd, rtol=0, atol=1e-12 * np.abs(m_sd).max())
+        np.testing.assert_allclose(u, u_sd, rtol=0, atol=1e-12 * np.abs(u_sd).max())
 
 
 def test_the_mbsd_many_body_part_vanishes_far_apart_and_is_a_percent_on_a_fiber():
@@ -180,11 +186,11 @@ def test_the_mbsd_many_body_part_vanishes_far_apart_and_is_a_percent_on_a_fiber(
     size = []
     for s in (5.0, 20.0):
         tri = np.array([[0.0, 0.0, 0.0], [s, 0.0, 0.0], [0.0, s, 0.0]])
-        size.append(np.abs(mbl.many_body_part(tri, False, H)).max())
+        size.append(np.abs(mbl.many_body_part(tri, False, H, mbl.SHELL_12S)).max())
     assert size[1] < 1e-5 * drag and size[1] < 4.0**-2.5 * size[0], size
     pos = np.ascontiguousarray(bent_fiber())
-    rvv, _ = mbl.mbsd_rows(pos, True, H)
-    change = np.abs(mbl.many_body_part(pos, True, H)[:, :60]).max() / np.abs(rvv).max()
+    rvv, _ = mbl.mbsd_rows(pos, True, H, mbl.SHELL_12S)
+    change = np.abs(mbl.many_body_part(pos, True, H, mbl.SHELL_12S)[:, :60]).max() / np.abs(rvv).max()
     assert 0.002 < change < 0.05, change  # measured 0.9 % of the largest (lubricated) entry
     flow = np.array([0.0, 0.08, -0.0016])
     m, _ = mbl.mbsd_mobility_and_ambient(pos, True, H, flow)
@@ -217,32 +223,39 @@ def test_a_fiber_started_near_the_wall_flips_at_mbsd_without_touching_it():
     assert traj.positions.values[..., 2].min() > 0.5
 
 
+@pytest.mark.parametrize("shell", ["SHELL_12S", "SHELL_42S"])
 @pytest.mark.parametrize("rvec", [(1.01, 0.0, 0.0), (0.0, 0.0, 1.0), (0.7, 0.2, 0.75), (5.0, 1.0, -2.0)])
-def test_the_free_pair_schur_route_is_the_full_pair_solve(rvec):
-    """`free_pair_shells_resistance` (Schur complement on the lone-shell block) = the pair's 72 × 72 solve."""
+def test_the_free_pair_schur_route_is_the_full_pair_solve(rvec, shell):
+    """`free_pair_shells_resistance` (Schur complement on the lone-shell block) = the pair's full 6B × 6B solve."""
     from fibersim import multiblob as mbl
 
+    sh = getattr(mbl, shell)
     two = np.array([[0.0, 0.0, 0.0], rvec])
-    ref = mbl.shells_resistance(two, False, 1.0)
-    np.testing.assert_allclose(mbl.free_pair_shells_resistance(two[1]), ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+    ref = mbl.shells_resistance(two, False, 1.0, sh)
+    got = mbl.free_pair_shells_resistance(two[1], sh)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
 
 
-@pytest.mark.parametrize("n, walls", [(1, True), (3, False), (10, True)])
-def test_the_block_substitution_is_the_dense_shells_resistance(n, walls):
+@pytest.mark.parametrize(
+    "n, walls, shell",
+    [(1, True, "SHELL_12S"), (3, False, "SHELL_12S"), (10, True, "SHELL_12S"), (3, True, "SHELL_42S")],
+)
+def test_the_block_substitution_is_the_dense_shells_resistance(n, walls, shell):
     """`shells_resistance` (block-sparse Cholesky substitution) = Kᵀ M_blob⁻¹ [K P] from a dense solve."""
     from fibersim import multiblob as mbl
 
+    sh = getattr(mbl, shell)
     rng = np.random.default_rng(n)
     pos = np.zeros((n, 3))
     pos[:, 0] = 1.01 * np.arange(n)
     pos[:, 2] = 6.0 + 0.3 * np.sin(np.arange(n))
     pos += rng.normal(scale=0.02, size=pos.shape)
-    m = mbl.blob_mobility(pos, walls, 50.0)
-    kp = mbl._KP1
+    m = mbl.blob_mobility(pos, walls, 50.0, sh)
+    kp = sh[2]
     b = kp.shape[0]
     rhs = np.zeros((b * n, 11 * n))
     for i in range(n):
         rhs[b * i : b * i + b, 6 * i : 6 * i + 6] = kp[:, :6]
         rhs[b * i : b * i + b, 6 * n + 5 * i : 6 * n + 5 * i + 5] = kp[:, 6:]
     ref = (rhs.T @ sla.cho_solve(sla.cho_factor(m), rhs))[: 6 * n]
-    np.testing.assert_allclose(mbl.shells_resistance(pos, walls, 50.0), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    np.testing.assert_allclose(mbl.shells_resistance(pos, walls, 50.0, sh), ref, rtol=0, atol=1e-12 * np.abs(ref).max())

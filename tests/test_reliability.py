@@ -96,6 +96,7 @@ API_CASES = [
     # the near-field levels need the 0.01 gaps between beads resolved
     case({"hydrodynamics": "sd", "rtol": 1e-4}, "rtol", "0.0001", "1e-05"),
     case({"hydrodynamics": "mbsd", "atol": 3e-5}, "atol", "3e-05", "1e-05"),
+    case({"hydrodynamics": "mbsd42", "rtol": 1e-4}, "rtol", "0.0001", "1e-05"),
 ]
 
 
@@ -109,7 +110,7 @@ def test_api_bad_parameter_is_named_with_value_and_range(params, name, value, rn
 
 def test_loose_tolerances_are_refused_only_where_lubrication_needs_them():
     """rtol = atol = 1e-5 is accepted at the near-field levels; 1e-4 at the far-field ones."""
-    for level in ("sd", "mbsd"):
+    for level in ("sd", "mbsd", "mbsd42"):
         fs.FiberModel(hydrodynamics=level, rtol=1e-5, atol=1e-5).validate()
     for level in ("none", "rpy", "fts"):
         fs.FiberModel(hydrodynamics=level, rtol=1e-4, atol=1e-4).validate()
