@@ -8,6 +8,8 @@ range, half peak-to-peak, and the CV of the flip interval τ (an irregular attra
 ``python scripts/validate_sd.py --planes FILE`` prints, per level and A with runs from two sides, each side's last
 z_f and its fit z_n = z_c − B qⁿ (flips 5 …), the plane as the mean of the two fits and the bar as half the gap of
 the last z_f.
+``python scripts/validate_sd.py --fits FILE`` prints each run's own fit (flips 5 …): for one-sided runs started near
+the plane, whose geometric approach the fit extrapolates.
 """
 
 from __future__ import annotations
@@ -65,6 +67,25 @@ def planes(path: str, skip: int = 5) -> None:
         )
 
 
+def fits(path: str, skip: int = 5) -> None:
+    """Print each run's (its last line per level, rtol, A, z0) last z_f and fit z_n = z_c − B qⁿ (flips 5 …)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from multiblob_reference import fit_plane
+
+    last: dict = {}
+    for line in open(path):
+        d = json.loads(line)
+        last[(d["hydro"], d.get("rtol") or 1e-6, d["A"], d["z0"])] = d
+    print("level  rtol   A      z0      t       flips  last z_f   fit z_c ± error      q")
+    for (hydro, rtol, a, z0), d in sorted(last.items()):
+        z = d["z_f"]
+        zc, err, q = fit_plane(z, skip) if len(z) > skip + 3 else (float("nan"),) * 3
+        print(
+            f"{hydro:6s} {rtol:<6g} {a:<6g} {z0:<7g} {d['t']:<7.0f} {len(z):<6d} {z[-1]:.5f}    {zc:.5f} ± {err:.5f}"
+            f"  {q:.4f}"
+        )
+
+
 def bent_start(model: fs.FiberModel, curvature: float) -> np.ndarray:
     """Bead centres (N, 3) on a circular arc of the given curvature (1/d, sign: bulge up) in the xz plane."""
     s = (np.arange(model.N) - (model.N - 1) / 2) * model.l0  # arc length from the middle bead
@@ -76,8 +97,8 @@ def bent_start(model: fs.FiberModel, curvature: float) -> np.ndarray:
 
 
 def main() -> None:
-    if len(sys.argv) == 3 and sys.argv[1] in ("--summary", "--planes"):
-        {"--summary": summary, "--planes": planes}[sys.argv[1]](sys.argv[2])
+    if len(sys.argv) == 3 and sys.argv[1] in ("--summary", "--planes", "--fits"):
+        {"--summary": summary, "--planes": planes, "--fits": fits}[sys.argv[1]](sys.argv[2])
         return
     p = argparse.ArgumentParser()
     p.add_argument("A", type=float)
