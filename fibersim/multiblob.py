@@ -25,8 +25,8 @@ many-body change: against it, the N = 10 plane shifts keep 0.84–0.93 at 42 tou
 The sphere-fitted shell keeps 0.26–0.94 of the touching shell's plane shifts (0.33–0.88 on the first flip) and
 0.67 of the chain's slow-down: between 42 and 162 touching blobs at the cost of 12
 (`scripts/multiblob_reference.py --blobs 12s`, `scripts/chain_tumbling.py`).
-Cost: one dense solve of the 36N blob mobility per evaluation (~10–20× ``sd``, docs/performance.md); the beads are
-force-given, torque-free and rigid as in ``sd``.
+Cost (``mbsd``): one dense solve of the 36N blob mobility per evaluation (~10–20× ``sd``, docs/performance.md);
+the beads are force-given, torque-free and rigid as in ``sd``.
 
 ``mbsd42`` is the same level with sphere-fitted 42-blob shells (`SHELL_42S`; translation and stresslet exact,
 rotation 0.982). It resolves the many-body change as 162 touching blobs do (first flips, a rigid chain's
@@ -300,7 +300,7 @@ def free_pair_shells_resistance(rvec: np.ndarray, shell: tuple) -> np.ndarray:
 
     The pair's blob mobility is [[M0, C], [Cᵀ, M0]] with M0 the constant lone shell's: with W = L0⁻¹ C,
     the Schur complement S = M0 − WᵀW = Ls Lsᵀ and V = Ls⁻¹ [−Wᵀ Y0, K P], the resistance is
-    diag(Y0ᵀY0, 0) + VᵀV: one 36 × 36 Cholesky per pair instead of a 72 × 72 one.
+    diag(Y0ᵀY0, 0) + VᵀV: one 3B × 3B Cholesky per pair instead of a 6B × 6B one (B = 12: 36 against 72).
     """
     kp, l0inv, y0, g0 = shell[2], shell[3], shell[4], shell[5]
     nb3 = kp.shape[0]
