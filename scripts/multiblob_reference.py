@@ -82,8 +82,7 @@ def blob_shell(key: int | str) -> tuple[np.ndarray, float]:
     if key == FITTED:
         return mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS
     if key == FITTED_42:
-        rs, ab = mbl.fit_sphere_shell(42)
-        return rs * mbl.icosphere(42), ab
+        return mbl.SHELL_42S[1], mbl.BLOB42_RADIUS  # the level `mbsd42`'s, `fit_sphere_shell(42)` (tests hold it)
     return mbl.shell(int(key))
 
 

@@ -25,12 +25,18 @@ import numpy as np
 import fibersim as fs
 
 
-def summary(path: str, skip: int = 20, batch: int = 40) -> None:
-    """Print the z_f statistics of each run in ``path`` (its last line per level, rtol, A, z0)."""
+def last_lines(path: str) -> dict:
+    """Each run's last line in ``path``, keyed by (level, rtol, A, z0, tilt, bend)."""
     last: dict = {}
     for line in open(path):
         d = json.loads(line)
         last[(d["hydro"], d.get("rtol") or 1e-6, d["A"], d["z0"], d.get("tilt", 0.0), d.get("bend", 0.0))] = d
+    return last
+
+
+def summary(path: str, skip: int = 20, batch: int = 40) -> None:
+    """Print the z_f statistics of each run in ``path`` (its last line per level, rtol, A, z0)."""
+    last = last_lines(path)
     print("level  rtol   A      z0     tilt  bend   t       flips  mean ± se        min     max     half-pp  CV(τ)")
     for (hydro, rtol, a, z0, tilt, bend), d in sorted(last.items()):
         z, tau = np.array(d["z_f"][skip:]), np.diff(d["t_f"])[skip:]
@@ -72,12 +78,8 @@ def fits(path: str, skip: int = 5) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from multiblob_reference import fit_plane
 
-    last: dict = {}
-    for line in open(path):
-        d = json.loads(line)
-        last[(d["hydro"], d.get("rtol") or 1e-6, d["A"], d["z0"])] = d
     print("level  rtol   A      z0      t       flips  last z_f   fit z_c ± error      q")
-    for (hydro, rtol, a, z0), d in sorted(last.items()):
+    for (hydro, rtol, a, z0, _tilt, _bend), d in sorted(last_lines(path).items()):
         z = d["z_f"]
         zc, err, q = fit_plane(z, skip) if len(z) > skip + 3 else (float("nan"),) * 3
         print(
