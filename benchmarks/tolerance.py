@@ -21,6 +21,7 @@ import numpy as np
 
 import fibersim as fs
 from benchmarks.timing import load
+from fibersim.observables import drift_per_flip
 
 
 def flips_from(A: float, z0: float, hydro: str, rtol: float, flips: int) -> dict:
@@ -31,8 +32,7 @@ def flips_from(A: float, z0: float, hydro: str, rtol: float, flips: int) -> dict
         sim.advance(sim.time + 1000.0, 1000.0)
     wall = time.perf_counter() - t0
     z = np.array([f.z_f for f in sim.flips[:flips]])
-    k = np.arange(len(z))
-    drift = float(np.polyfit(k[2:], z[2:], 1)[0]) if len(z) >= 5 else float("nan")
+    drift = drift_per_flip(z)
     return {"z_f": z, "drift": drift, "steps": sim.n_steps, "rejected": sim.n_rejected, "wall_s": wall, "t": sim.time}
 
 

@@ -62,6 +62,15 @@ def tumbling_times(flip_times: np.ndarray) -> np.ndarray:
     return np.diff(np.asarray(flip_times, dtype=float))
 
 
+def drift_per_flip(z_f: np.ndarray, skip: int = 2) -> float:
+    """Drift of the flip heights per flip (diameters/flip): the slope of a line through z_f (F,) from flip
+    ``skip`` on (the first flips carry the start's transient); NaN with fewer than ``skip + 3`` flips."""
+    z = np.asarray(z_f, dtype=float)[skip:]
+    if len(z) < 3:
+        return float("nan")
+    return float(np.polyfit(np.arange(len(z)), z, 1)[0])
+
+
 def flip_times_from_samples(times: np.ndarray, positions: np.ndarray) -> np.ndarray:
     """Flip instants from sampled positions (S, N, 3): zeros of x_N - x_1, linearly interpolated.
 

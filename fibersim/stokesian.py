@@ -279,8 +279,7 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
     for i in range(n):
         for k in range(3):
             rhs[11 * i + k, 3 * i + k] = 1.0
-        for k in range(6, 11):
-            rhs[11 * i + k, 3 * n] = einf[5 * i + k - 6]
+    rhs[:, 3 * n] = _rigid_strain_rhs(einf, n)
     y = np.linalg.solve(a, rhs)
     g_u = np.empty((3 * n, 11 * n))
     for i in range(n):
@@ -374,6 +373,17 @@ def _sd_system(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tupl
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _rigid_strain_rhs(einf: np.ndarray, n: int) -> np.ndarray:
+    """The mixed problem's right-hand side (11N,) with no force: E∞ (5N,) in each bead's strain rows (rigid
+    beads), zeros in its (U, Ω) rows (`sd_velocity`)."""
+    b = np.zeros(11 * n)
+    for i in range(n):
+        for k in range(5):
+            b[11 * i + 6 + k] = einf[5 * i + k]
+    return b
+
+
+@nb.njit(cache=True, error_model="numpy")
 def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """Bead velocities (N, 3) at the ``sd`` level under forces (N, 3), without forming the mobility.
 
@@ -385,12 +395,10 @@ def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow:
     """
     n = pos.shape[0]
     a, g, einf = _sd_system(pos, walls, h, flow)
-    b = np.zeros(11 * n)
+    b = _rigid_strain_rhs(einf, n)
     for i in range(n):
         for k in range(3):
             b[11 * i + k] = force[i, k]
-        for k in range(6, 11):
-            b[11 * i + k] = einf[5 * i + k - 6]
     y = np.linalg.solve(a, b)
     v = g @ y
     u = bead_free_stream(pos, flow, True).reshape((n, 3))

@@ -19,7 +19,7 @@ HYDRO_LEVELS = ("none", "rpy", "fts", "sd", "mbsd", "mbsd42")
 HYDRO_CODE = {name: i for i, name in enumerate(HYDRO_LEVELS)}
 #: the levels fast enough to watch live (N = 10: `mbsd` ~200 time units per second, `mbsd42` ~8, a flip ~700):
 #: the app's choices; `mbsd42`, the resolution check, is for the command line and Python
-LIVE_LEVELS = HYDRO_LEVELS[:5]
+LIVE_LEVELS = tuple(level for level in HYDRO_LEVELS if level != "mbsd42")
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 import fibersim as fs
+from fibersim.observables import drift_per_flip
 
 
 def summary(path: str, tag: str) -> str:
@@ -66,8 +67,7 @@ def main() -> None:
     while len(sim.flips) < args.flips and not sim.stopped and sim.time < 2e5:
         sim.advance(sim.time + 2000.0, 2000.0)
     z = np.array([f.z_f for f in sim.flips])
-    k = np.arange(len(z))
-    drift = float(np.polyfit(k[2:], z[2:], 1)[0]) if len(z) >= 5 else float("nan")
+    drift = drift_per_flip(z)
     rec = {
         "tag": args.tag, "hydro": args.hydro, "N": args.N, "A": args.A, "z0": args.z0, "t": sim.time,
         "event": str(sim.event) if sim.event else None, "drift_per_flip": drift,

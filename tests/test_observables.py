@@ -7,6 +7,7 @@ from fibersim.observables import (
     compression,
     curvature,
     distance_to_wall,
+    drift_per_flip,
     flip_times_from_samples,
     jeffery_frequency,
     poiseuille_shear_rate,
@@ -56,3 +57,11 @@ def test_gamma_and_jeffery():
     g = poiseuille_shear_rate(10.0, 50.0)
     assert g == pytest.approx(8 * (25 - 10) / 2500)
     assert jeffery_frequency(g, 10.0) == pytest.approx(g / (np.pi * 10.1))
+
+
+def test_drift_per_flip_is_the_slope_after_the_transient():
+    z = 8.0 - 0.01 * np.arange(12.0)
+    z[:2] = [3.0, 20.0]  # the start's transient, skipped
+    assert drift_per_flip(z) == pytest.approx(-0.01, rel=1e-10)
+    assert drift_per_flip(z, skip=0) != pytest.approx(-0.01, rel=1e-2)
+    assert np.isnan(drift_per_flip(z[:4]))  # two flips after the transient: no slope
