@@ -113,7 +113,7 @@ def main() -> int:
     ap.add_argument(
         "--docs",
         nargs="+",
-        default=[str(ROOT / "docs" / "planes.md"), str(ROOT / "docs" / "validation.md")],
+        default=[str(ROOT / "docs" / "planes.md")],
         help="Markdown files whose generated section is updated",
     )
     args = ap.parse_args()
