@@ -15,6 +15,7 @@ from ._cache import ensure_fresh_numba_cache
 
 ensure_fresh_numba_cache()
 
+from .designer import design
 from .flow import QuadraticFlow, poiseuille, simple_shear
 from .model import FiberModel, ParameterError
 from .planes import accumulation_planes
@@ -48,6 +49,7 @@ __all__ = [
     "__version__",
     "accumulation_planes",
     "compile_levels",
+    "design",
     "load",
     "poiseuille",
     "run",
