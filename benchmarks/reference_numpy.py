@@ -26,7 +26,7 @@ Contents
   mirrored by ``z → h - z`` (model.md "Walls").
 * ``stresslet_couplings``: M^US, M^EF, M^ES of fts-couplings.md, assembled as
   Cartesian tensors and projected on the orthonormal 5-basis; for r < 2a either
-  the consistent overlap forms (docs/fts_overlap.md, ``overlap="consistent"``)
+  the consistent overlap forms (docs/derivations/fts_overlap.md, ``overlap="consistent"``)
   or the continuation from contact used by ``fibersim/stresslets.py`` today
   (``overlap="contact"``: even M^ES coefficients held at contact, odd M^US
   and M^EF ones scaled by r/2a).
@@ -163,7 +163,7 @@ def _coupling_coefficients(r: np.ndarray, overlap: str) -> dict:
         "d3": -k3 * (4.0 * eps / 5.0),
         "d4": -k3 * (1.0 - 2.0 * eps),
     }
-    if overlap == "consistent":  # docs/fts_overlap.md, 0 < r < 2a
+    if overlap == "consistent":  # docs/derivations/fts_overlap.md, 0 < r < 2a
         rho = r / A
         q2 = 1.0 / (np.pi * ETA * A * A)
         q3 = 1.0 / (np.pi * ETA * A**3)

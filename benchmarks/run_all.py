@@ -1,10 +1,9 @@
-"""All performance figures of issue 5 in one run: ``python -m benchmarks.run_all [--quick]``.
+"""The benchmark figures (a)–(d) of docs/performance.md in one run: ``python -m benchmarks.run_all [--quick]``.
 
 (a) one velocity evaluation, numba kernels vs the NumPy reference;
 (b) time to an accumulation plane, ROS34PW2 stepper vs fixed-step RK4 (dt = 0.01);
 (c) throughput in time units per wall second on one core;
-(d) where a step's time goes, ``parallel=True`` and BLAS threads. (The
-    prototypes measured in docs/performance.md are in the core since a898828.)
+(d) where a step's time goes, ``parallel=True`` and BLAS threads.
 
 Every ratio is formed from timings taken in the same run, interleaved where
 possible; the machine's load is recorded before and after each section. The

@@ -1,4 +1,4 @@
-"""Where an ``sd`` evaluation's time goes, and its throughput (issue 8, docs/performance.md).
+"""Where an ``sd`` evaluation's time goes, and its throughput (docs/performance.md).
 
 Per call (ms, best of 7 calibrated loops): ``sd_velocity`` (a stage evaluation), ``sd_mobility_and_ambient`` (the
 Jacobian's mobility, once per step), ``sd_lubrication`` and the walled ``grand_mobility``; then

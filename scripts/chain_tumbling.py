@@ -1,4 +1,4 @@
-"""How fast a rigid straight bead chain tumbles in simple shear, level by level (issue 8, the tumbling question).
+"""How fast a rigid straight bead chain tumbles in simple shear, level by level (docs/results.md §7).
 
 A straight chain of N spheres is a body of revolution, so as a rigid body in the shear u = γ̇ z x̂ it
 turns as Jeffery's ellipsoid of some equivalent aspect ratio r_e (Bretherton 1962): with φ its angle

@@ -3,7 +3,7 @@
 
 Run:  .venv/bin/python scripts/derive_fts_overlap.py      (about 30 s)
 
-What it does (see docs/fts_overlap.md for the write-up):
+What it does (see docs/derivations/fts_overlap.md for the write-up):
 
 1. Derivation (sympy, exact). The couplings are the Stokes Green's function
    averaged over the two sphere surfaces. A force F on sphere j is the

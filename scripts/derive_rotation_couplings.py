@@ -3,8 +3,8 @@
 
 Run:  .venv/bin/python scripts/derive_rotation_couplings.py      (well under 2 min)
 
-Extends scripts/derive_fts_overlap.py (docs/fts_overlap.md) from F, S / U, E to
-the torque T and angular velocity Omega. Write-up: docs/rotation_couplings.md;
+Extends scripts/derive_fts_overlap.py (docs/derivations/fts_overlap.md) from F, S / U, E to
+the torque T and angular velocity Omega. Write-up: docs/derivations/rotation_couplings.md;
 reference implementation: fibersim/_fts_pair_reference.py (rotation_blocks,
 grand_matrix_11).
 

@@ -26,7 +26,7 @@ Applied to G_im this is the single-wall correction of every block of the
 11 × 11 pair (and, at x = y, self) mobility in the convention of
 `fibersim.stokesian.grand_mobility`. Its translational block is Swan & Brady's
 Rotne–Prager–Blake correction (`fibersim.rpy`); the rest are the stresslet and
-rotation images of issue 8.
+rotation images of the `sd` level.
 
 The derivatives are exact: every entry is a polynomial in a, y_3, R_1, R_2, R_3
 and 1/R with rational coefficients (class `Poly`, R_3² eliminated with

@@ -6,7 +6,7 @@ Usage (resumable: finished cells in fibersim/data/planes_cells/ are never recomp
     .venv/bin/python scripts/make_tables.py --only-post     # rebuild CSV / tumbling / thresholds from cell files
 
 Cells run in priority order: (1) N = 10 with walls over the paper's A grid,
-(2) N = 10 without walls, (3) N = 5 and 20 both ways over the issue's A grid,
+(2) N = 10 without walls, (3) N = 5 and 20 both ways over the paper's A grid,
 (4) a denser A grid for N = 10 both ways (run before N = 20 without walls, which is
 cheap but least important). Budgets per N are in `budget_for`; N = 20 (5x the cost
 per flip) gets a reduced budget.

@@ -1,4 +1,4 @@
-"""A many-body reference beyond the force–torque–stresslet far field (issue 8): rigid multiblob beads.
+"""A many-body reference beyond the force–torque–stresslet far field: rigid multiblob beads.
 
 Each bead of radius a is a rigid shell of ``n_blobs`` small blobs (icosahedral: 12, 42, 162) whose
 pairwise RPY / Rotne–Prager–Blake mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the

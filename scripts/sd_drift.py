@@ -1,4 +1,4 @@
-"""Drift per flip of an N = 10 fiber with walls at a given height (issue 8: how a model change moves a plane).
+"""Drift per flip of an N = 10 fiber with walls at a given height (how a model change moves a plane).
 
 Usage: python scripts/sd_drift.py A z0 [--flips 16] [--hydro sd] [--out docs/data/sd_drift.jsonl] [--tag TAG]
        python scripts/sd_drift.py --summary TAG [--out docs/data/sd_drift.jsonl]   (the planes, as Markdown)

@@ -1,4 +1,4 @@
-"""Core validation runs for docs/validation.md (issue 2): z_f sequences of N = 10 with walls.
+"""Core validation runs for docs/results.md §3.1: z_f sequences of N = 10 with walls.
 
 Usage: python scripts/validate_core.py [--t-end 60000] [--hydro fts rpy] [--out docs/data/validation_core.json]
 Each run starts straight and aligned (rpy: tilted by -5°, into the compressional quadrant, since it

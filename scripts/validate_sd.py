@@ -1,4 +1,4 @@
-"""Near-field (`sd`) validation runs for docs/validation.md (issue 8), saved as they go.
+"""Validation runs at any level (`sd` and above for docs/results.md), saved as they go.
 
 Usage: python scripts/validate_sd.py A z0 [--t-end 100000] [--hydro sd] [--rtol 1e-6] [--tilt DEG] [--bend KAPPA] [--out docs/data/sd_runs.jsonl]
 Appends one JSON line per chunk of simulated time: the flips so far, so an interrupted run keeps its data.

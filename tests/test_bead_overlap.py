@@ -1,4 +1,4 @@
-"""Beads pressed into each other at the near-field levels (issue 8; docs/reliability.md §3, "Bead overlap").
+"""Beads pressed into each other at the near-field levels (docs/reliability.md §3, "Bead overlap").
 
 ``sd`` and above evaluate pair lubrication at its smallest gap (1e-6) for closer or overlapping beads, so beads
 pressed together creep into each other and the step shrinks as they do. Before this check a finder cell with

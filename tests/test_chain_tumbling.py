@@ -1,4 +1,4 @@
-"""The rigid-chain Jeffery analysis of `scripts/chain_tumbling.py` (issue 8, the tumbling question): its
+"""The rigid-chain Jeffery analysis of `scripts/chain_tumbling.py` (docs/results.md §7): its
 instantaneous rigid-body solve must agree with the flip time the integrator gives a nearly rigid fiber, and
 obey what a body of revolution must."""
 
@@ -59,7 +59,7 @@ def test_rigid_chain_half_period_matches_a_stiff_fiber_flipping_in_simple_shear(
 def test_many_body_hydrodynamics_slows_the_rigid_chain_less_as_the_shells_are_refined():
     """MB-SD's tumbling slow-down over `sd` shrinks from 12 to 42 blobs; the package's `mbsd` is the reference
     with the sphere-fitted 12-blob shell, which slows the chain less than 42 touching blobs do
-    (docs/validation.md §4: 642 blobs less again)."""
+    (docs/results.md §7: 642 blobs less again)."""
     sd = ct.jeffery(10, L0, ct.package_response("sd"))["tau"]
     lv = ct.jeffery(10, L0, ct.package_response("mbsd"))["tau"]
     r12 = ct.jeffery(10, L0, ct.reference_response(12))["tau"]

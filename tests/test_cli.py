@@ -1,4 +1,4 @@
-"""The command line (issue 2 item 9): a run with its flip table, and clean errors."""
+"""The command line: a run with its flip table, and clean errors."""
 
 import json
 import subprocess

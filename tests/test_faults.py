@@ -1,4 +1,4 @@
-"""Forced numerical faults (issue 7, item 2): each is a named event or error with the time and the
+"""Forced numerical faults (docs/reliability.md §3): each is a named event or error with the time and the
 last good state, and the trajectory so far is kept and savable.
 
 How each fault is forced:

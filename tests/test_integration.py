@@ -1,4 +1,4 @@
-"""Time integration, events and runs (issue 2 items 5, 6, 8)."""
+"""Time integration, events and runs."""
 
 import numpy as np
 import pytest

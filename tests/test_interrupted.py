@@ -1,4 +1,4 @@
-"""Interrupted work (issue 7, item 4): a table killed with SIGKILL and started again recomputes
+"""Interrupted work (docs/reliability.md §6): a table killed with SIGKILL and started again recomputes
 nothing finished and ends equal to an uninterrupted run; a Dask worker killed mid-task costs only
 that task; the result files are complete whenever they are read.
 

@@ -1,4 +1,4 @@
-"""The app under load (issue 7, item 3): 8 concurrent sessions running simulations on this machine.
+"""The app under load (docs/reliability.md §7): 8 concurrent sessions running simulations on this machine.
 
 ``panel serve app/app.py`` is started on a free port of 127.0.0.1 (one process), next to a small
 probe app written by this test, served by the same process, that reports from inside the server:

@@ -467,7 +467,7 @@ def test_smooth_cutoff():
 
 def test_conventions_match_the_fts_far_field():
     """Far apart, the exact pair mobility equals fibersim's RPY-level FS grand mobility
-    after the sign change J of docs/lubrication.md §6 (checks basis and stresslet signs)."""
+    after the sign change J of docs/derivations/lubrication.md §6 (checks basis and stresslet signs)."""
     ref = pytest.importorskip("fibersim._fts_pair_reference")
     if not hasattr(ref, "grand_matrix"):
         pytest.skip("no grand_matrix in fibersim._fts_pair_reference")

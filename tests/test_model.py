@@ -1,4 +1,4 @@
-"""Model parameters (issue 2 item 1): defaults and clear errors naming the parameter and range."""
+"""Model parameters: defaults and clear errors naming the parameter and range."""
 
 import math
 

@@ -1,5 +1,5 @@
-"""The multiblob many-body reference of issue 8 (`scripts/multiblob_reference.py`): what it must get right
-before its migration figures (docs/validation.md §3c "Fourth session") can be trusted."""
+"""The multiblob many-body reference (`scripts/multiblob_reference.py`) and the levels built from it: what they
+must get right before their migration figures (docs/results.md §6) can be trusted."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Property-based tests (hypothesis) of the hydrodynamic and elastic kernels (issue 7, item 1).
+"""Property-based tests (hypothesis) of the hydrodynamic and elastic kernels (docs/reliability.md §2).
 
 Configurations are random bent chains: N beads, bonds of length 0.95-1.3 (so
 neighbours may overlap slightly, which the RPY regularisation must handle),

@@ -150,7 +150,7 @@ def test_fts_kernels_match_reference_without_overlaps(n, seed, where, walls):
 @pytest.mark.parametrize("walls", [False, True], ids=["free", "walls"])
 @pytest.mark.parametrize("n, seed, where", CASES)
 def test_fts_kernels_match_reference_with_slight_overlaps(n, seed, where, walls):
-    """With overlaps the couplings are the consistent (generalised RPY) forms of docs/fts_overlap.md."""
+    """With overlaps the couplings are the consistent (generalised RPY) forms of docs/derivations/fts_overlap.md."""
     pos = fiber_like(n, seed, where)
     errs = compare(pos, 2, walls, "consistent")
     if max(errs.values()) < TOL:

@@ -1,4 +1,4 @@
-"""Bad input at every entry point, reproducibility, provenance, and the kernels' compiled code (issue 7).
+"""Bad input at every entry point, reproducibility, provenance, and the kernels' compiled code (docs/reliability.md).
 
 Every bad input must give one clear error that names the parameter, the value and the allowed
 range: `fs.ParameterError` at the Python API, exit status 2 with a one-line ``error: ...`` and no

@@ -1,4 +1,4 @@
-"""Near-field level `sd` (issue 8): reduces to fts far apart, exact two-sphere limit, walls."""
+"""Near-field level `sd`: reduces to fts far apart, exact two-sphere limit, walls."""
 
 import numpy as np
 import pytest

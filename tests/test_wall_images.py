@@ -1,4 +1,4 @@
-"""Wall images of the force–torque–stresslet couplings (fibersim.wall_images, issue 8)."""
+"""Wall images of the force–torque–stresslet couplings (fibersim.wall_images; docs/hydrodynamics.md)."""
 
 from __future__ import annotations
 
