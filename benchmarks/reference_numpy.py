@@ -1,4 +1,4 @@
-"""Plain vectorised NumPy reference for the bead velocities (model.md §3, fts-couplings.md).
+"""Plain vectorised NumPy reference for the bead velocities (docs/model.md §3, docs/derivations/fts-couplings.md).
 
 Written independently of the numba kernels in ``fibersim/``, from the formulas
 of the documents, to check them (``tests/test_reference_kernels.py``) and to
@@ -24,7 +24,7 @@ Contents
   at zero distance); the tests check it against model.md's series.
 * ``two_wall_mobility``: superposition of the bottom wall and the top wall
   mirrored by ``z → h - z`` (model.md "Walls").
-* ``stresslet_couplings``: M^US, M^EF, M^ES of fts-couplings.md, assembled as
+* ``stresslet_couplings``: M^US, M^EF, M^ES of docs/derivations/fts-couplings.md, assembled as
   Cartesian tensors and projected on the orthonormal 5-basis; for r < 2a either
   the consistent overlap forms (docs/derivations/fts_overlap.md, ``overlap="consistent"``)
   or the continuation from contact used by ``fibersim/stresslets.py`` today
@@ -59,7 +59,7 @@ def _basis() -> np.ndarray:
     return b
 
 
-#: orthonormal basis of symmetric traceless tensors (5, 3, 3), as in fts-couplings.md
+#: orthonormal basis of symmetric traceless tensors (5, 3, 3), as in docs/derivations/fts-couplings.md
 BASIS = _basis()
 
 

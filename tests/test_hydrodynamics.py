@@ -1,4 +1,4 @@
-"""Hydrodynamic kernels (model.md §3, fts-couplings.md): limits, symmetries, literature values."""
+"""Hydrodynamic kernels (docs/model.md §3, docs/derivations/fts-couplings.md): limits, symmetries, literature values."""
 
 import numpy as np
 import pytest
