@@ -1,6 +1,6 @@
-"""The fibersim explorer, one per browser session: ``panel serve app/app.py``.
+"""The fibersim app, one per browser session: ``panel serve app/app.py``: the explorer and the sorting designer (tabs).
 
-The URL carries the parameters (``/app?N=20&A=0.05&z0=8``), so a view can be shared.
+The URL carries the explorer's parameters (``/app?N=20&A=0.05&z0=8``), so a view can be shared.
 """
 
 import sys
@@ -10,6 +10,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository r
 
 import panel as pn  # noqa: E402
 
+from app.designer import Designer  # noqa: E402
 from app.explorer import URL_PARAMETERS, Explorer, warm_up  # noqa: E402
 from app.runner import precompile_in_background  # noqa: E402
 
@@ -22,6 +23,6 @@ precompile_in_background()  # the other hydrodynamic levels, in a process of the
 explorer = Explorer()
 pn.state.location.sync(explorer, {name: name for name in URL_PARAMETERS})
 pn.Column(
-    pn.pane.Markdown("## fibersim · a flexible fiber in Poiseuille flow between two walls", margin=(0, 10)),
-    explorer.panel(),
+    pn.pane.Markdown("## fibersim · flexible fibers in Poiseuille flow between two walls", margin=(0, 10)),
+    pn.Tabs(("explorer", explorer.panel()), ("sorting designer", Designer()), sizing_mode="stretch_width"),
 ).servable(title="fibersim explorer")

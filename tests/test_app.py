@@ -23,6 +23,7 @@ from panel.io.state import set_curdoc  # noqa: E402
 
 import fibersim as fs  # noqa: E402
 from app import tables  # noqa: E402
+from app.designer import Designer  # noqa: E402
 from app.explorer import TRACE_LENGTH, Explorer  # noqa: E402
 from app.presets import CUSTOM, PRESETS  # noqa: E402
 from app.runner import HISTORY_LENGTH, Run, fmt, warm_up  # noqa: E402
@@ -380,3 +381,97 @@ def test_other_levels_precompile_in_a_process_of_their_own_once(monkeypatch):
     assert proc is not None and proc.args[-2:] == ["--hydro", "none"]
     assert runner.precompile_in_background(("none",)) is None  # once per process
     assert proc.wait(timeout=300) == 0
+
+
+# ---------------------------------------------------------------------------------------- the sorting designer
+
+
+def designed(d: Designer, timeout: float = 300.0) -> Designer:
+    """Press Design and wait for the worker thread (the page itself never waits)."""
+    thread = d.start()
+    if thread is not None:
+        thread.join(timeout)
+        assert not thread.is_alive(), "the design did not finish"
+    assert not d.busy
+    return d
+
+
+def shown_designer(**params) -> Designer:
+    """A designer rendered into a Document, as served."""
+    import panel as pn
+
+    d = Designer(**params)
+    Document().add_root(pn.panel(d).get_root(Document()))
+    return d
+
+
+@pytest.mark.parametrize(
+    "target, name, value, expected",
+    [
+        (0, "length_um", 0.0, r"length = 0 m must be > 0; allowed: 1e-09 … 0\.01 m"),
+        (0, "diameter_um", float("nan"), r"diameter = nan is not finite; allowed: 1e-10 … 0\.001 m"),
+        (1, "length_um", -5.0, r"population 2: .*length = -5e-06 m must be > 0"),
+        (0, "youngs_modulus_gpa", None, r"population 1: Young's modulus E \(GPa\) is empty: enter a number in GPa"),
+        (None, "density_kg_m3", None, r"density ρ \(kg/m³\) is empty: enter a number in kg/m³; allowed: 1 … 1e\+05"),
+        (None, "width_um", 8.0, r"diameter = 1e-05 m is not narrower than the channel width = 8e-06 m"),
+        (None, "viscosity_mpa_s", 1.41e9, r"viscosity = 1\.41e\+06 Pa·s is outside 1e-05 … 10000 Pa·s"),
+        (None, "max_speed_mm_s", 3e-5, r"A = EI/\(π η v_m d³\) = .* is outside .*max_speed"),
+    ],
+)
+def test_designer_bad_input_shows_the_message(target, name, value, expected):
+    """Zero, negative, NaN, empty, too narrow a channel, units off by 10⁶: the designer's message, on the page."""
+    d = shown_designer(migrate=False)
+    obj = d if target is None else d.fibers[target]
+    good = getattr(obj, name)
+    setattr(obj, name, value)
+    designed(d)
+    assert d.message.startswith("**Cannot design:**") and re.search(expected, d.message), d.message
+    assert d.result is None and d.verdict == "" and "Fix the input" in d.status
+    setattr(obj, name, good)
+    designed(d)
+    assert d.message == "" and d.result is not None  # fixed: the error goes, the design is shown
+
+
+def test_designer_preset_shows_planes():
+    """Two PDMS fibers (101 and 202 µm) in glycerol: both mapped cells from the tables, planes drawn and tabled."""
+    d = shown_designer(migrate=False, channel_preset="glycerol-500um")
+    assert (d.width_um, d.max_speed_mm_s, d.viscosity_mpa_s) == (500.0, 300.0, 1410.0)
+    assert [f.preset for f in d.fibers[:2]] == ["pdms-10um", "custom"]
+    designed(d)
+    r = d.result
+    assert d.message == "" and [p.name for p in r.populations] == ["pdms-10um", "pdms-long"]
+    assert [p.N for p in r.populations] == [10, 20] and all(p.h == pytest.approx(50.0) for p in r.populations)
+    assert all(p.planes for p in r.populations)
+    assert d.verdict == f"**Verdict.** {r.verdict}" and "separate" in r.verdict
+    table = d._table.object
+    z_um = [pl.z_c_um for p in r.populations for pl in p.planes]
+    assert list(table["z_c_um"]) == pytest.approx(z_um) and d._table.visible
+    assert d._plot.visible and d._plot.object is not None
+    assert "Sylgard 184" in d._sources.object  # the preset's source is shown
+    assert d.status.startswith("Done in")
+
+
+def test_designer_preset_fills_the_inputs_and_an_edit_makes_it_custom():
+    d = Designer()
+    f = d.fibers[2]
+    f.preset = "actin"
+    assert (f.length_um, f.diameter_um, f.stiffness, f.bending_rigidity) == (1.0, 0.007, "EI (N·m²)", 7.3e-26)
+    assert f.fiber().EI == 7.3e-26 and f.fiber().length == pytest.approx(1e-6)
+    f.length_um = 2.0
+    assert f.preset == "custom" and f.source.startswith("edited from actin")
+    d.channel_preset = "glycerol-500um"
+    d.width_um = 400.0
+    assert d.channel_preset == "custom" and d.channel().width == pytest.approx(400e-6)
+
+
+def test_designer_migration_curves(monkeypatch, tmp_path):
+    """With migration runs: z_m(t) per start in µm against s, run in the worker thread, the page not blocked."""
+    monkeypatch.setenv("FIBERSIM_DESIGN_CACHE", str(tmp_path))
+    d = shown_designer(n_fibers=1, n_inlets=2, t_end_s=0.05, channel_preset="glycerol-500um")
+    thread = d.start()
+    assert thread is not None and d.busy and d.start() is None  # one design at a time
+    thread.join(300)
+    assert not thread.is_alive() and not d.busy
+    m = d.result.populations[0].migration
+    assert m is not None and m.z_um.shape[0] == 2 and m.t_s[-1] == pytest.approx(0.05)
+    assert np.all(np.isfinite(m.z_um[:, 0])) and d.message == ""
