@@ -45,7 +45,8 @@ def _check_options(inlet, n_inlets, fraction, tolerance, t_end, hydro) -> tuple[
     return (lo, hi), level
 
 
-def _warnings(fiber: Fiber, channel: Channel, r: Reduced, level: str) -> list[str]:
+def warnings_for(fiber: Fiber, channel: Channel, r: Reduced, level: str) -> list[str]:
+    """What the model leaves out that matters for this population: rounding of N, inertia, Brownian motion."""
     out = []
     if abs(r.rounding) > ROUNDING_NOTE:
         out.append(
@@ -316,7 +317,7 @@ def design(
         d_um = f.diameter * 1e6
         pop = Population(
             fiber=f, N=r.N, A=r.A, h=r.h, reynolds=r.reynolds, d_um=d_um, t0_s=r.t0, N_exact=r.N_exact,
-            warnings=_warnings(f, channel, r, level),
+            warnings=warnings_for(f, channel, r, level),
         )  # fmt: skip
         pop.planes, source, status = _planes_for(r.N, r.A, r.h, walls, level, d_um, opts)
         if status == "out":

@@ -9,10 +9,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ..model import FiberModel
 from ..planes import RunResult, RunSpec, execute_run
-from ..planes_data import load_planes
+from ..planes_data import load_planes  # noqa: F401  (also used by scripts)
 from .units import K_SPRING, L0
 
 #: the shipped tables' channel width, spring constant and bond length (fibersim/data/planes.csv)
@@ -22,10 +23,13 @@ H_MATCH = 0.01
 #: environment variable overriding the finder cache's folder
 CACHE_ENV = "FIBERSIM_DESIGN_CACHE"
 #: the error of the log-A interpolation between neighbouring cells with the same planes and modes, in bead
-#: diameters, per (N, walls): measured by scripts/designer_interpolation.py (docs/designer.md,
-#: docs/data/designer_interpolation_error.json); the largest measured value for cells without their own
-INTERPOLATION_ERROR: dict[tuple[int, bool], float] = {}
-INTERPOLATION_ERROR_DEFAULT = float("nan")
+#: diameters, per (N, walls): the largest |Δz_c| measured by scripts/designer_interpolation.py
+#: (docs/data/designer_interpolation_error.json, docs/designer.md): N = 10 with walls against finder runs at
+#: held-out A, the others by leaving shipped cells out (twice the spacing: an upper estimate)
+INTERPOLATION_ERROR: dict[tuple[int, bool], float] = {
+    (10, True): 0.0935, (5, True): 0.2536, (20, True): 0.1186, (10, False): 0.3514, (20, False): 0.5433,
+}  # fmt: skip
+INTERPOLATION_ERROR_DEFAULT = max(INTERPOLATION_ERROR.values())
 
 
 def default_level() -> str:
@@ -45,11 +49,7 @@ def cache_dir(path: str | os.PathLike | None = None) -> Path:
 
 def interpolation_error(N: int, walls: bool) -> float:
     """The measured log-A interpolation error (bead diameters) for (N, walls), or the largest measured one."""
-    if (N, walls) in INTERPOLATION_ERROR:
-        return INTERPOLATION_ERROR[(N, walls)]
-    if INTERPOLATION_ERROR:
-        return max(INTERPOLATION_ERROR.values())
-    return INTERPOLATION_ERROR_DEFAULT
+    return INTERPOLATION_ERROR.get((int(N), bool(walls)), INTERPOLATION_ERROR_DEFAULT)
 
 
 def table_cells(N: int, walls: bool, level: str) -> dict[float, dict]:
@@ -61,8 +61,7 @@ def table_cells(N: int, walls: bool, level: str) -> dict[float, dict]:
     for A, rows in df.groupby("A"):
         status = str(rows["status"].iloc[0])
         planes = [
-            {"z_c": float(r.z_c), "error": float(r.error), "mode": None if r.mode is None or r.mode != r.mode
-             else int(r.mode)}
+            {"z_c": float(r.z_c), "error": float(r.error), "mode": None if pd.isna(r.mode) else int(r.mode)}
             for r in rows.itertuples()
             if r.status == "ok" and r.stability == "stable"
         ]  # fmt: skip
@@ -70,7 +69,7 @@ def table_cells(N: int, walls: bool, level: str) -> dict[float, dict]:
     return cells
 
 
-def _signature(cell: dict) -> tuple:
+def signature(cell: dict) -> tuple:
     """What must agree between two cells for z_c to be interpolated between them: status, plane count, modes."""
     return (cell["status"], tuple(p["mode"] for p in cell["planes"]))
 
@@ -99,7 +98,7 @@ def table_planes(N: int, A: float, h: float, walls: bool, level: str) -> tuple[l
     if i == 0 or i == len(As):
         return None
     lo, hi = cells[As[i - 1]], cells[As[i]]
-    if _signature(lo) != _signature(hi):
+    if signature(lo) != signature(hi):
         return None
     w = (math.log(A) - math.log(As[i - 1])) / (math.log(As[i]) - math.log(As[i - 1]))
     err = interpolation_error(N, walls)
@@ -124,7 +123,7 @@ def finder_planes(
     scheduler: str | None = None,
     budget: str = "standard",
     progress: bool = False,
-    runner: Callable[[RunSpec], RunResult] = execute_run,
+    runner: Callable[[RunSpec], RunResult] | None = None,
 ) -> tuple[list[dict], str, str]:
     """Planes of (N, A, h) from the plane finder, cached: (planes, 'finder', status); A and h to 6 digits.
 
@@ -139,7 +138,7 @@ def finder_planes(
     cell = Cell(int(N), A, bool(walls), level)
     results = run_table(
         [cell], folder / "planes.csv", budget=budget, scheduler=scheduler or "sync", progress=progress,
-        runner=runner, cells_dir=folder / "cells", h=h, k=K_SPRING, l0=L0,
+        runner=runner or execute_run, cells_dir=folder / "cells", h=h, k=K_SPRING, l0=L0,
     )  # fmt: skip
     res = results[0]
     planes = [
