@@ -11,8 +11,8 @@ import argparse
 import json
 import sys
 
+from . import levels
 from .model import FiberModel, ParameterError, allowed_range
-from .units import HYDRO_LEVELS
 
 _OTHER_RANGES = {
     "workers": "an integer ≥ 1",
@@ -66,15 +66,18 @@ def add_model_arguments(p: argparse.ArgumentParser, with_z0: bool = True) -> Non
         p.add_argument("--z0", type=number("z0"), default=10.0, help="initial height (default 10)")
         p.add_argument("--tilt", type=number("tilt"), default=0.0, help="initial tilt in degrees (default 0)")
     p.add_argument("--no-walls", action="store_true", help="the no-wall reference system")
-    p.add_argument("--hydro", default="fts", help=f"hydrodynamic level: {', '.join(HYDRO_LEVELS)} (default fts)")
+    p.add_argument(
+        "--hydro", default=FiberModel.param["hydrodynamics"].default, metavar="LEVEL",
+        help=f"hydrodynamic level (default {FiberModel.param['hydrodynamics'].default}): {levels.help_text()}",
+    )  # fmt: skip
     p.add_argument("--rtol", type=number("rtol"), default=1e-6, help="integrator relative tolerance")
     p.add_argument("--atol", type=number("atol"), default=1e-6, help="integrator absolute tolerance")
 
 
 def check_hydro(name: str) -> None:
     """ParameterError naming ``--hydro`` and the levels unless ``name`` is one."""
-    if name not in HYDRO_LEVELS:
-        raise ParameterError(f"--hydro {name!r} is not a hydrodynamic level; choose one of {HYDRO_LEVELS}")
+    if name not in levels.NAMES:
+        raise ParameterError(f"--hydro {name!r} is not a hydrodynamic level; choose one of {levels.NAMES}")
 
 
 def model_from_args(args: argparse.Namespace, **overrides) -> FiberModel:
@@ -249,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_table)
 
     p = sub.add_parser("warm", help="compile the hydrodynamic levels' kernels into numba's cache (first use only)")
-    p.add_argument("--hydro", nargs="+", default=list(HYDRO_LEVELS), help="levels (default: all)")
+    p.add_argument("--hydro", nargs="+", default=list(levels.NAMES), metavar="LEVEL", help="levels (default: all)")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=_cmd_warm)
 

@@ -29,8 +29,8 @@ import numba as nb
 import numpy as np
 
 from .forces import elastic_force, elastic_stiffness
-from .model import NEAR_FIELD_LEVELS
-from .units import BEAD_RADIUS, HYDRO_CODE, HYDRO_LEVELS
+from .levels import LEVELS, Level
+from .units import BEAD_RADIUS
 from .velocity import bead_velocity, mobility_and_ambient
 
 # ROS34PW2 (Rang & Angermann, BIT 45, 761, 2005), untransformed coefficients.
@@ -56,10 +56,9 @@ B_EMBEDDED = np.array([0.37810903145819369, -0.096042292212423178, 0.5, 0.217933
 
 # status codes returned by `advance`
 DONE, FLIP, WALL, NONFINITE, COLLAPSE, BUFFER_FULL, OVERLAP = 0, 1, 2, 3, 4, 5, 6
-#: levels from this code on (`NEAR_FIELD_LEVELS`, the last of `HYDRO_LEVELS`) have pair lubrication, evaluated at its
-#: smallest gap for closer or overlapping beads
-FIRST_NEAR_FIELD_CODE = min(HYDRO_CODE[name] for name in NEAR_FIELD_LEVELS)
-assert HYDRO_LEVELS[FIRST_NEAR_FIELD_CODE:] == NEAR_FIELD_LEVELS
+#: by level code: whether the level has pair lubrication, evaluated at its smallest gap for closer or overlapping
+#: beads (`fibersim.levels.Level.near_field`)
+NEAR_FIELD_AT_LEVEL = tuple(level.near_field for level in LEVELS)
 #: deepest overlap (gap, d) those levels run with: ten rest gaps, far outside the near-field model
 OVERLAP_LIMIT = -0.1
 
@@ -261,7 +260,7 @@ def stepper(
             else:
                 dt *= max(0.2, 0.9 * en ** (-1.0 / 3.0))
             continue
-        if level >= FIRST_NEAR_FIELD_CODE and closest_pair(y_new)[0] < OVERLAP_LIMIT:
+        if NEAR_FIELD_AT_LEVEL[level] and closest_pair(y_new)[0] < OVERLAP_LIMIT:
             return (OVERLAP, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
         f_new, jac_new = rhs_and_jacobian(y_new, level, walls, h, flow, elastic)
         if not np.all(np.isfinite(f_new)):
@@ -292,72 +291,30 @@ def stepper(
     return (DONE, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
 
 
-# One stepper per hydrodynamic level, each compiled (and cached) alone: the level reaches `advance` as a
-# compile-time constant, so `fibersim.velocity` compiles only that level's kernels (the sd kernels alone
-# take about two thirds of a full first compile). Indexed by `fibersim.units.HYDRO_CODE`.
+# One stepper per hydrodynamic level, each compiled (and cached) alone: the level reaches `stepper` as a
+# compile-time constant (the closure's cell, which numba freezes as a literal and keys its cache on), so
+# `fibersim.velocity` compiles only that level's kernels. Made from the registry `fibersim.levels.LEVELS`.
 
 
-@nb.njit(cache=True, error_model="numpy")
-def stepper_none(
-    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
-):
-    """`stepper` at the ``none`` level."""
-    return stepper(
-        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 0, walls, h, flow, elastic, rtol, atol, dt_max
-    )
+def _level_stepper(level: Level):
+    """`stepper` compiled for one level: the same arguments less ``level``."""
+    code = level.code
+
+    def level_stepper(
+        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
+    ):
+        return stepper(
+            y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, code, walls, h, flow, elastic, rtol, atol,
+            dt_max,
+        )  # fmt: skip
+
+    level_stepper.__name__ = level_stepper.__qualname__ = f"stepper_{level.name}"  # its own numba cache index
+    level_stepper.__doc__ = f"`stepper` at the ``{level.name}`` level."
+    return nb.njit(cache=True, error_model="numpy")(level_stepper)
 
 
-@nb.njit(cache=True, error_model="numpy")
-def stepper_rpy(
-    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
-):
-    """`stepper` at the ``rpy`` level."""
-    return stepper(
-        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 1, walls, h, flow, elastic, rtol, atol, dt_max
-    )
-
-
-@nb.njit(cache=True, error_model="numpy")
-def stepper_fts(
-    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
-):
-    """`stepper` at the ``fts`` level."""
-    return stepper(
-        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 2, walls, h, flow, elastic, rtol, atol, dt_max
-    )
-
-
-@nb.njit(cache=True, error_model="numpy")
-def stepper_sd(
-    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
-):
-    """`stepper` at the ``sd`` level."""
-    return stepper(
-        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 3, walls, h, flow, elastic, rtol, atol, dt_max
-    )
-
-
-@nb.njit(cache=True, error_model="numpy")
-def stepper_mbsd(
-    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
-):
-    """`stepper` at the ``mbsd`` level."""
-    return stepper(
-        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 4, walls, h, flow, elastic, rtol, atol, dt_max
-    )
-
-
-@nb.njit(cache=True, error_model="numpy")
-def stepper_mbsd42(
-    y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max
-):
-    """`stepper` at the ``mbsd42`` level."""
-    return stepper(
-        y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, 5, walls, h, flow, elastic, rtol, atol, dt_max
-    )
-
-
-STEPPER_AT_LEVEL = (stepper_none, stepper_rpy, stepper_fts, stepper_sd, stepper_mbsd, stepper_mbsd42)
+#: the compiled stepper of each level, indexed by its code
+STEPPER_AT_LEVEL = tuple(_level_stepper(level) for level in LEVELS)
 
 
 def advance(

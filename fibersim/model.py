@@ -15,6 +15,7 @@ import math
 import numpy as np
 import param
 
+from . import levels
 from .flow import QuadraticFlow, poiseuille, simple_shear
 from .units import BEAD_RADIUS, HYDRO_CODE, HYDRO_LEVELS
 
@@ -23,7 +24,8 @@ from .units import BEAD_RADIUS, HYDRO_CODE, HYDRO_LEVELS
 #: 0.0076 at rtol 1e-6 and 1e-5, 0.0033 at 3e-5; at 1e-4 beads overlap by 0.36 and the steps thrash, 75× as many;
 #: docs/performance.md "The integrator's tolerance")
 NEAR_FIELD_MAX_TOL = 1e-5
-NEAR_FIELD_LEVELS = ("sd", "mbsd", "mbsd42")
+#: the levels with pair lubrication (`fibersim.levels.Level.near_field`)
+NEAR_FIELD_LEVELS = levels.NEAR_FIELD
 
 
 class ParameterError(ValueError):
@@ -50,10 +52,8 @@ class FiberModel(param.Parameterized):
     hydrodynamics = param.Selector(
         default="fts",
         objects=list(HYDRO_LEVELS),
-        doc=(
-            "hydrodynamic level: none, rpy, fts, sd (fts + lubrication), mbsd (sd + many-body part of 12-blob "
-            "shells), mbsd42 (the same with 42-blob shells: ~17× mbsd's cost)"
-        ),
+        doc="hydrodynamic level: "
+        + ", ".join(lv.name + (f" ({lv.summary})" if lv.summary else "") for lv in levels.LEVELS),
     )
     ambient = param.Selector(
         default="poiseuille",

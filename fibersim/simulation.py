@@ -18,6 +18,7 @@ import numpy as np
 from threadpoolctl import ThreadpoolController
 
 from . import integrate as ig
+from . import levels as registry
 from .model import NEAR_FIELD_LEVELS, FiberModel, check_hydrodynamics, check_positive_time
 from .observables import compression, curvature, distance_to_wall
 from .units import BEAD_RADIUS, HYDRO_LEVELS
@@ -331,16 +332,17 @@ def stream(model: FiberModel, interval: float, t_end: float = math.inf) -> Itera
 
 
 def compile_levels(levels: Iterable[str] = HYDRO_LEVELS, N: int = 4) -> dict[str, float]:
-    """Compile (or load from numba's disk cache) each level's stepper with a tiny run; seconds per level.
+    """Compile (or load from numba's disk cache) each level's stepper with its probe run; seconds per level.
 
-    Each hydrodynamic level has its own compiled stepper (`fibersim.integrate.STEPPER_AT_LEVEL`): a first
-    use compiles only its kernels (on a quiet core about 17 s for ``none`` or ``rpy``, 30 s for ``fts``,
-    60 s for ``sd``); afterwards every process loads them from the cache in well under a second.
+    Each hydrodynamic level has its own compiled stepper (`fibersim.integrate.STEPPER_AT_LEVEL`) and a compile
+    probe, a tiny run of N beads (`fibersim.levels.Level.probe_model`): a first use compiles only its kernels;
+    afterwards every process loads them from the cache (docs/performance.md gives the times).
     """
     seconds = {}
     for name in levels:
         check_hydrodynamics(name)
+        level = registry.level(name)
         t0 = time.perf_counter()
-        Simulation(FiberModel(N=N, A=1.0, z0=10.0, hydrodynamics=name)).advance(5.0, 1.0)
+        Simulation(FiberModel(**level.probe_model(N))).advance(level.probe_time, 1.0)
         seconds[name] = time.perf_counter() - t0
     return seconds

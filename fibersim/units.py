@@ -10,16 +10,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import levels
+
 BEAD_RADIUS = 0.5
 VISCOSITY = 1.0 / math.pi
 MU0 = 1.0 / (6.0 * math.pi * VISCOSITY * BEAD_RADIUS)
 
-#: hydrodynamic levels, in order of increasing physics; codes used by the kernels
-HYDRO_LEVELS = ("none", "rpy", "fts", "sd", "mbsd", "mbsd42")
-HYDRO_CODE = {name: i for i, name in enumerate(HYDRO_LEVELS)}
-#: the levels fast enough to watch live (N = 10: `mbsd` ~200 time units per second, `mbsd42` ~8, a flip ~700):
-#: the app's choices; `mbsd42`, the resolution check, is for the command line and Python
-LIVE_LEVELS = tuple(level for level in HYDRO_LEVELS if level != "mbsd42")
+#: hydrodynamic levels, in order of increasing physics (from `fibersim.levels`, where each is declared)
+HYDRO_LEVELS = levels.NAMES
+#: each level's integer code for the kernels
+HYDRO_CODE = {level.name: level.code for level in levels.LEVELS}
+#: the levels fast enough to watch live: the app's choices (`fibersim.levels.Level.live`)
+LIVE_LEVELS = levels.LIVE
 
 
 @dataclass(frozen=True)

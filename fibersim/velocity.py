@@ -16,7 +16,8 @@ The ambient flow is passed as its coefficients ``flow = (c0, c1, c2)`` of
 ``v0x = c0 + c1 z + c2 z²`` (see `flow.py`). Positions (N, 3), forces (N, 3),
 velocities (N, 3), matrices (3N, 3N), all in reduced units.
 
-Each level is its own pair of kernels (`MOBILITY_AT_LEVEL`, `VELOCITY_AT_LEVEL`).
+Each level is its own pair of kernels (`MOBILITY_AT_LEVEL`, `VELOCITY_AT_LEVEL`, from the registry
+`fibersim.levels`).
 `mobility_and_ambient` and `bead_velocity` select one by the level code; in
 compiled code that gives the level as a constant (`fibersim.integrate`'s
 per-level steppers) the choice is made at compile time, so only that level's
@@ -25,17 +26,19 @@ kernels are compiled.
 
 from __future__ import annotations
 
+import sys
+from importlib import import_module
+
 import numba as nb
 import numpy as np
 from numba import types
 from numba.extending import overload
 
 from .flow import bead_ambient_strain, bead_free_stream
-from .multiblob import mbsd42_mobility_and_ambient, mbsd42_velocity, mbsd_mobility_and_ambient, mbsd_velocity
+from .levels import LEVELS
 from .rpy import translational_mobility
-from .stokesian import sd_mobility_and_ambient, sd_velocity
 from .stresslets import cholesky_solve, forward_substitute, stresslet_matrices
-from .units import HYDRO_LEVELS, MU0
+from .units import MU0
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -103,24 +106,24 @@ def fts_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow
 # Level selection. Inside compiled code a level given as a constant (`fibersim.integrate`'s per-level
 # steppers) reaches these selectors as a literal, and only that level's kernels are compiled: a user of
 # `fts` never waits for the `sd` kernels. A level known only at run time (a call from Python) compiles
-# the run-time dispatch over all levels.
+# the run-time dispatch over all levels. Both are built from the registry `fibersim.levels.LEVELS`.
 
 
-_BAD_LEVEL = "hydrodynamic level (code) is not one of 0 none, 1 rpy, 2 fts, 3 sd, 4 mbsd, 5 mbsd42"
-#: the kernels of each level, indexed by `fibersim.units.HYDRO_CODE`
-MOBILITY_AT_LEVEL = (
-    free_draining_mobility_and_ambient,
-    rpy_mobility_and_ambient,
-    fts_mobility_and_ambient,
-    sd_mobility_and_ambient,
-    mbsd_mobility_and_ambient,
-    mbsd42_mobility_and_ambient,
-)
-VELOCITY_AT_LEVEL = (free_draining_velocity, rpy_velocity, fts_velocity, sd_velocity, mbsd_velocity, mbsd42_velocity)
+_BAD_LEVEL = "hydrodynamic level (code) is not one of " + ", ".join(f"{lv.code} {lv.name}" for lv in LEVELS)
+
+
+def _kernel(module: str, name: str):
+    """The kernel ``name`` of the package module ``module`` (this one for the far-field levels)."""
+    return getattr(sys.modules[__name__] if module == "velocity" else import_module(f"{__package__}.{module}"), name)
+
+
+#: the kernels of each level, indexed by its code (`fibersim.levels.Level`)
+MOBILITY_AT_LEVEL = tuple(_kernel(lv.module, lv.mobility) for lv in LEVELS)
+VELOCITY_AT_LEVEL = tuple(_kernel(lv.module, lv.velocity) for lv in LEVELS)
 
 
 def _check_level(level: int) -> None:
-    if not 0 <= level < len(HYDRO_LEVELS):
+    if not 0 <= level < len(LEVELS):
         raise ValueError(_BAD_LEVEL)
 
 
@@ -138,9 +141,55 @@ def _velocity_at(pos, force, level, walls, h, flow):
 
 def _literal_level(level) -> int | None:
     """The level's value when numba knows it at compile time, else None (then the run-time dispatch)."""
-    if isinstance(level, types.IntegerLiteral) and 0 <= level.literal_value < len(HYDRO_LEVELS):
+    if isinstance(level, types.IntegerLiteral) and 0 <= level.literal_value < len(LEVELS):
         return level.literal_value
     return None
+
+
+def _mobility_from(code: int):
+    """Compiled run-time dispatch of the mobility over the levels ``code``, ``code`` + 1, …; others raise."""
+    kernel = MOBILITY_AT_LEVEL[code]
+    if code == len(LEVELS) - 1:
+
+        def last(pos, level, walls, h, flow):
+            if level == code:
+                return kernel(pos, walls, h, flow)
+            raise ValueError(_BAD_LEVEL)
+
+        return nb.njit(error_model="numpy")(last)
+    rest = _mobility_from(code + 1)
+
+    def this_or_rest(pos, level, walls, h, flow):
+        if level == code:
+            return kernel(pos, walls, h, flow)
+        return rest(pos, level, walls, h, flow)
+
+    return nb.njit(error_model="numpy")(this_or_rest)
+
+
+def _velocity_from(code: int):
+    """Compiled run-time dispatch of the velocity over the levels ``code``, ``code`` + 1, …; others raise."""
+    kernel = VELOCITY_AT_LEVEL[code]
+    if code == len(LEVELS) - 1:
+
+        def last(pos, force, level, walls, h, flow):
+            if level == code:
+                return kernel(pos, force, walls, h, flow)
+            raise ValueError(_BAD_LEVEL)
+
+        return nb.njit(error_model="numpy")(last)
+    rest = _velocity_from(code + 1)
+
+    def this_or_rest(pos, force, level, walls, h, flow):
+        if level == code:
+            return kernel(pos, force, walls, h, flow)
+        return rest(pos, force, level, walls, h, flow)
+
+    return nb.njit(error_model="numpy")(this_or_rest)
+
+
+_MOBILITY_ANY_LEVEL = _mobility_from(0)
+_VELOCITY_ANY_LEVEL = _velocity_from(0)
 
 
 @overload(_mobility_at, prefer_literal=True)
@@ -149,23 +198,7 @@ def _mobility_at_overload(pos, level, walls, h, flow):
     if v is not None:
         kernel = MOBILITY_AT_LEVEL[v]
         return lambda pos, level, walls, h, flow: kernel(pos, walls, h, flow)
-
-    def any_level(pos, level, walls, h, flow):
-        if level == 3:
-            return sd_mobility_and_ambient(pos, walls, h, flow)
-        if level == 0:
-            return free_draining_mobility_and_ambient(pos, walls, h, flow)
-        if level == 1:
-            return rpy_mobility_and_ambient(pos, walls, h, flow)
-        if level == 2:
-            return fts_mobility_and_ambient(pos, walls, h, flow)
-        if level == 4:
-            return mbsd_mobility_and_ambient(pos, walls, h, flow)
-        if level == 5:
-            return mbsd42_mobility_and_ambient(pos, walls, h, flow)
-        raise ValueError(_BAD_LEVEL)
-
-    return any_level
+    return lambda pos, level, walls, h, flow: _MOBILITY_ANY_LEVEL(pos, level, walls, h, flow)
 
 
 @overload(_velocity_at, prefer_literal=True)
@@ -174,23 +207,7 @@ def _velocity_at_overload(pos, force, level, walls, h, flow):
     if v is not None:
         kernel = VELOCITY_AT_LEVEL[v]
         return lambda pos, force, level, walls, h, flow: kernel(pos, force, walls, h, flow)
-
-    def any_level(pos, force, level, walls, h, flow):
-        if level == 3:
-            return sd_velocity(pos, force, walls, h, flow)
-        if level == 0:
-            return free_draining_velocity(pos, force, walls, h, flow)
-        if level == 1:
-            return rpy_velocity(pos, force, walls, h, flow)
-        if level == 2:
-            return fts_velocity(pos, force, walls, h, flow)
-        if level == 4:
-            return mbsd_velocity(pos, force, walls, h, flow)
-        if level == 5:
-            return mbsd42_velocity(pos, force, walls, h, flow)
-        raise ValueError(_BAD_LEVEL)
-
-    return any_level
+    return lambda pos, force, level, walls, h, flow: _VELOCITY_ANY_LEVEL(pos, force, level, walls, h, flow)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -4,6 +4,7 @@ A level given as a constant in compiled code must compile that level's kernels o
 level never waits for another's (the ``sd`` kernels are about two thirds of a full first compile).
 """
 
+import importlib
 import json
 import os
 import subprocess
@@ -16,6 +17,7 @@ import pytest
 
 import fibersim as fs
 from fibersim import integrate as ig
+from fibersim import levels
 from fibersim.units import HYDRO_CODE
 
 PROBE = textwrap.dedent(
@@ -30,9 +32,7 @@ PROBE = textwrap.dedent(
 
     pos = np.array([[0.0, 0.0, 10.0], [1.01, 0.0, 10.0]])
     u = free_draining(pos, np.zeros((2, 3)), np.array([0.0, 0.08, -0.0016]))
-    compiled = {name: len(getattr(v, name).signatures) for name in
-                ("free_draining_velocity", "rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity",
-                 "mbsd42_velocity")}
+    compiled = {k.__name__: len(k.signatures) for k in v.VELOCITY_AT_LEVEL}
     print(json.dumps({"compiled": compiled, "u": u[0, 0]}))
     """
 )
@@ -64,3 +64,49 @@ def test_a_bad_level_code_is_an_error_naming_the_levels(compiled_constant):
 
 def test_each_level_has_its_stepper():
     assert [f.__name__ for f in ig.STEPPER_AT_LEVEL] == [f"stepper_{name}" for name in HYDRO_CODE]
+
+
+def test_the_registry_is_what_every_list_of_levels_derives_from():
+    names = tuple(lv.name for lv in levels.LEVELS)
+    assert fs.units.HYDRO_LEVELS == names and list(fs.FiberModel.param["hydrodynamics"].objects) == list(names)
+    assert fs.units.HYDRO_CODE == {lv.name: lv.code for lv in levels.LEVELS}
+    assert (
+        fs.model.NEAR_FIELD_LEVELS
+        == tuple(lv.name for lv in levels.LEVELS if lv.near_field)
+        == ("sd", "mbsd", "mbsd42")
+    )
+    assert fs.units.LIVE_LEVELS == tuple(lv.name for lv in levels.LEVELS if lv.live)
+    assert ig.NEAR_FIELD_AT_LEVEL == tuple(lv.near_field for lv in levels.LEVELS)
+    for lv in levels.LEVELS:  # each level's kernels are the ones its record names, in the module it names
+        module = importlib.import_module(f"fibersim.{lv.module}")
+        assert fs.velocity.MOBILITY_AT_LEVEL[lv.code] is getattr(module, lv.mobility)
+        assert fs.velocity.VELOCITY_AT_LEVEL[lv.code] is getattr(module, lv.velocity)
+    with pytest.raises(KeyError, match="not a hydrodynamic level"):
+        levels.level("stokes")
+
+
+def test_the_command_line_offers_and_warms_the_registry_levels(capsys):
+    from fibersim.cli import build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["warm"]).hydro == list(levels.NAMES)
+    with pytest.raises(SystemExit):
+        parser.parse_args(["run", "--help"])
+    run_help = " ".join(capsys.readouterr().out.split())
+    for lv in levels.LEVELS:
+        assert f"{lv.name}: {lv.description}" in run_help
+
+
+@pytest.mark.parametrize("name", ["none", "rpy", "fts"])
+def test_the_run_time_dispatch_picks_the_registry_kernel(name):
+    """A level code known only at run time (a call from Python) reaches the same kernel as its compiled constant."""
+    lv = levels.level(name)
+    rng = np.random.default_rng(lv.code)
+    pos = np.column_stack([np.arange(4) * 1.2, rng.normal(0, 0.1, 4), 10 + rng.normal(0, 0.3, 4)])
+    force = rng.normal(size=(4, 3))
+    flow = np.array([0.0, 0.08, -0.0016])
+    direct = fs.velocity.VELOCITY_AT_LEVEL[lv.code](pos, force, True, 50.0, flow)
+    assert np.array_equal(fs.velocity.bead_velocity(pos, force, lv.code, True, 50.0, flow), direct)
+    m, u = fs.velocity.mobility_and_ambient(pos, lv.code, True, 50.0, flow)
+    m0, u0 = fs.velocity.MOBILITY_AT_LEVEL[lv.code](pos, True, 50.0, flow)
+    assert np.array_equal(m, m0) and np.array_equal(u, u0)
