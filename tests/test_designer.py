@@ -264,14 +264,17 @@ def test_migration_estimate_with_short_runs(tmp_path):
     f = fiber_for(10, 0.5)
     zc = table_z(10, 0.5)[0]
     t0 = D / CHANNEL.v_max
-    # one start on the plane arrives at once, one near the wall does not get there in 300 t0
-    d = design(f, CHANNEL, inlet=(0.02, zc / 50), n_inlets=2, t_end=300 * t0, fraction=0.5, cache_dir=tmp_path)
+    # one start on the plane arrives at once, one near the wall does not get there in 300 t0;
+    # the two starts are the midpoints of the inlet range's halves: 0.06 H and z_c
+    inlet = (0.06 - (zc / 50 - 0.06) / 2, zc / 50 + (zc / 50 - 0.06) / 2)
+    d = design(f, CHANNEL, inlet=inlet, n_inlets=2, t_end=300 * t0, fraction=0.5, cache_dir=tmp_path)
+    assert d.populations[0].migration.inlets_um == pytest.approx([0.06 * 500, zc * 10])
     m = d.populations[0].migration
     assert m.z_um.shape == (2, migration.KEPT_SAMPLES) and m.t_s[-1] == pytest.approx(300 * t0)
     assert m.arrivals_s[1] == 0.0 and m.arrivals_s[0] is None
     assert m.arrival_time_s == 0.0 and m.arrival_length_mm == 0.0 and m.arrived_fraction == 0.5
     assert np.nanmax(m.x_mm[0]) > 0  # the fiber is carried downstream
-    d2 = design(f, CHANNEL, inlet=(0.02, zc / 50), n_inlets=2, t_end=300 * t0, fraction=1.0, cache_dir=tmp_path)
+    d2 = design(f, CHANNEL, inlet=inlet, n_inlets=2, t_end=300 * t0, fraction=1.0, cache_dir=tmp_path)
     assert d2.populations[0].migration.arrival_time_s is None  # not reached: said, not guessed
     assert np.array_equal(d2.populations[0].migration.z_um, m.z_um, equal_nan=True)  # the runs came from the cache
     out = d.to_dict()

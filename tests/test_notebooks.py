@@ -48,7 +48,7 @@ def kernel_name() -> str:
 def test_the_five_notebooks_exist():
     names = [p.stem for p in NOTEBOOKS]
     for stem in ("01_quickstart", "02_tumbling_and_jeffery", "03_migration_and_accumulation",
-                 "04_walls_or_flow", "05_modes_and_gamma"):  # fmt: skip
+                 "04_walls_or_flow", "05_modes_and_gamma", "06_sorting_design"):  # fmt: skip
         assert stem in names
 
 

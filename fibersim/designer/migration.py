@@ -21,9 +21,13 @@ KEPT_SAMPLES = 400
 
 
 def inlet_heights(inlet: tuple[float, float], n_inlets: int, h: float, N: int) -> np.ndarray:
-    """``n_inlets`` starting heights (reduced) spread evenly over ``inlet`` (fractions of h), off the wall by a bead."""
+    """``n_inlets`` starting heights (reduced): the midpoints of equal parts of ``inlet`` (fractions of h).
+
+    Midpoints, not the ends: a straight fiber started on the centreline (0.5) sits on the symmetric fixed point
+    of the flow and never moves.
+    """
     lo, hi = inlet
-    fr = np.linspace(lo, hi, n_inlets) if n_inlets > 1 else np.array([(lo + hi) / 2])
+    fr = lo + (np.arange(n_inlets) + 0.5) * (hi - lo) / n_inlets
     return np.clip(fr * h, 0.5 + 1e-3, h / 2)
 
 
