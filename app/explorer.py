@@ -38,7 +38,9 @@ import panel as pn
 import param
 
 import fibersim as fs
-from fibersim.units import LIVE_LEVELS, PhysicalScale
+from fibersim import levels
+from fibersim.model import model_parameter
+from fibersim.units import BEAD_RADIUS, PhysicalScale
 
 from . import document, layout, readout, tables
 from .drawing import FLIP_JOBS, Drawing
@@ -54,6 +56,8 @@ __all__ = ["MODEL_KEYS", "TRACE_LENGTH", "URL_PARAMETERS", "Explorer", "warm_up"
 
 #: the controls that restart the fiber
 MODEL_KEYS = ("N", "A", "z0", "walls", "hydrodynamics", "tilt", "side_by_side")
+#: the channel width the app runs (the model's default)
+_H = fs.FiberModel.param["h"].default
 #: the parameters carried in the served app's URL
 URL_PARAMETERS = ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "side_by_side", "speed")
 
@@ -62,12 +66,13 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
     """Live explorer of a flexible fiber in Poiseuille flow: shape, migration, modes, walls vs no walls."""
 
     preset = param.Selector(default=CUSTOM, objects=list(PRESETS), doc="one of the paper's cases")
-    N = param.Integer(10, bounds=(3, 30), doc="number of beads")
-    A = param.Number(0.2, bounds=(0.01, 5.0), doc="bending stiffness A / (f0 d²)")
-    z0 = param.Number(10.0, softbounds=(0.5, 49.5), doc="initial height of the fiber's centre (channel 0 … 50)")
-    tilt = param.Number(0.0, softbounds=(-90.0, 90.0), doc="initial angle to the flow (degrees)")
-    walls = param.Boolean(True, doc="walls at z = 0 and z = h")
-    hydrodynamics = param.Selector(default="fts", objects=list(LIVE_LEVELS), doc="hydrodynamic level")
+    # the model's parameters, declared from `FiberModel` (its bounds validate); softbounds: the sliders' ranges
+    N = model_parameter("N", softbounds=(3, 30))
+    A = model_parameter("A", softbounds=(0.01, 5.0))
+    z0 = model_parameter("z0", softbounds=(BEAD_RADIUS, _H - BEAD_RADIUS))
+    tilt = model_parameter("tilt")
+    walls = model_parameter("walls")
+    hydrodynamics = model_parameter("hydrodynamics", objects=list(levels.LIVE))
     side_by_side = param.Boolean(False, doc="run the same fiber with and without walls")
     speed = param.Number(2000.0, bounds=(10.0, 20000.0), doc="simulated time per second of play (t0/s)")
     channel_um = param.Number(250.0, bounds=(1.0, 1e5), doc="physical channel width h (µm)")

@@ -28,7 +28,7 @@ def log_slider(
 
     def to_param(event):
         value = float(f"{10**event.new:.3g}")
-        b0, b1 = obj.param[name].bounds
+        b0, b1 = obj.param[name].get_soft_bounds()  # the slider's range: softbounds where declared, else bounds
         setattr(obj, name, min(max(value, b0), b1))
 
     def to_widget(event):
@@ -72,7 +72,7 @@ def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, 
         w.Select.from_param(ex.param.preset, label="preset: the paper's cases", **sw),
         pn.Row(*buttons),
         w.IntSlider.from_param(ex.param.N, label="beads N", css_classes=["fs-n"], **sw),
-        log_slider(ex, "A", "bending stiffness A", 0.01, 5.0, 3),
+        log_slider(ex, "A", "bending stiffness A", *ex.param.A.softbounds, 3),
         w.EditableFloatSlider.from_param(ex.param.z0, label="initial height z0", step=0.1, **sw),
         w.EditableFloatSlider.from_param(ex.param.tilt, label="initial tilt (degrees)", step=0.5, **sw),
         w.Checkbox.from_param(ex.param.walls, label="walls at z = 0 and z = h = 50"),

@@ -11,6 +11,8 @@ import argparse
 import json
 import sys
 
+import param
+
 from . import levels
 from .model import FiberModel, ParameterError, allowed_range
 
@@ -55,23 +57,33 @@ def add_map_flips_argument(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
-def add_model_arguments(p: argparse.ArgumentParser, with_z0: bool = True) -> None:
-    """Options shared by the subcommands that build a `FiberModel`."""
-    p.add_argument("--N", type=number("N", integer=True), default=10, help="number of beads (default 10)")
-    p.add_argument("--A", type=number("A"), default=0.2, help="bending stiffness (default 0.2)")
-    p.add_argument("--k", type=number("k"), default=80.0, help="spring constant (default 80)")
-    p.add_argument("--l0", type=number("l0"), default=1.01, help="bond rest length (default 1.01)")
-    p.add_argument("--h", type=number("h"), default=50.0, help="channel width (default 50)")
-    if with_z0:
-        p.add_argument("--z0", type=number("z0"), default=10.0, help="initial height (default 10)")
-        p.add_argument("--tilt", type=number("tilt"), default=0.0, help="initial tilt in degrees (default 0)")
-    p.add_argument("--no-walls", action="store_true", help="the no-wall reference system")
+#: the `FiberModel` parameters every model subcommand takes as ``--NAME`` options, and those of the start
+_MODEL_OPTIONS = ("N", "A", "k", "l0", "h")
+_START_OPTIONS = ("z0", "tilt")
+_TOLERANCE_OPTIONS = ("rtol", "atol")
+
+
+def add_model_option(p: argparse.ArgumentParser, name: str) -> None:
+    """``--NAME`` for the `FiberModel` parameter ``name``: its type, default and doc from the model's declaration."""
+    q = FiberModel.param[name]
     p.add_argument(
-        "--hydro", default=FiberModel.param["hydrodynamics"].default, metavar="LEVEL",
-        help=f"hydrodynamic level (default {FiberModel.param['hydrodynamics'].default}): {levels.help_text()}",
+        f"--{name}", type=number(name, integer=isinstance(q, param.Integer)), default=q.default,
+        help=f"{q.doc} (default {q.default:g})".replace("%", "%%"),
     )  # fmt: skip
-    p.add_argument("--rtol", type=number("rtol"), default=1e-6, help="integrator relative tolerance")
-    p.add_argument("--atol", type=number("atol"), default=1e-6, help="integrator absolute tolerance")
+
+
+def add_model_arguments(p: argparse.ArgumentParser, with_z0: bool = True) -> None:
+    """Options shared by the subcommands that build a `FiberModel`, declared from its parameters."""
+    for name in _MODEL_OPTIONS + (_START_OPTIONS if with_z0 else ()):
+        add_model_option(p, name)
+    walls = FiberModel.param["walls"].doc
+    p.add_argument("--no-walls", action="store_true", help=f"walls off (the model's walls: {walls})")
+    hydro = FiberModel.param["hydrodynamics"].default
+    p.add_argument(
+        "--hydro", default=hydro, metavar="LEVEL", help=f"hydrodynamic level (default {hydro}): {levels.help_text()}"
+    )
+    for name in _TOLERANCE_OPTIONS:
+        add_model_option(p, name)
 
 
 def check_hydro(name: str) -> None:
@@ -83,11 +95,9 @@ def check_hydro(name: str) -> None:
 def model_from_args(args: argparse.Namespace, **overrides) -> FiberModel:
     """Build a `FiberModel` from parsed options (ParameterError on bad values)."""
     check_hydro(args.hydro)
-    kw = dict(N=args.N, A=args.A, k=args.k, l0=args.l0, h=args.h, walls=not args.no_walls)
-    kw.update(hydrodynamics=args.hydro, rtol=args.rtol, atol=args.atol)
-    if hasattr(args, "z0"):
-        kw.update(z0=args.z0, tilt=args.tilt)
-    kw.update(overrides)
+    names = _MODEL_OPTIONS + _TOLERANCE_OPTIONS + (_START_OPTIONS if hasattr(args, "z0") else ())
+    kw = {name: getattr(args, name) for name in names}
+    kw.update(walls=not args.no_walls, hydrodynamics=args.hydro, **overrides)
     return FiberModel(**kw)
 
 

@@ -139,6 +139,22 @@ class FiberModel(param.Parameterized):
 _MODEL_PARAMS = frozenset(FiberModel.param) - {"name"}
 
 
+def model_parameter(name: str, **overrides) -> param.Parameter:
+    """A new parameter declared as `FiberModel`'s ``name`` (kind, default, bounds, doc), with ``overrides``.
+
+    For objects whose controls stand for a model parameter (the app's sliders): e.g. ``softbounds`` narrows
+    a slider's range while the model's ``bounds`` stay what validation checks.
+    """
+    p = FiberModel.param[name]
+    kw = {"default": p.default, "doc": p.doc}
+    if isinstance(p, param.Number):
+        kw.update(bounds=p.bounds, inclusive_bounds=p.inclusive_bounds, softbounds=p.softbounds)
+    elif isinstance(p, param.Selector):
+        kw.update(objects=list(p.objects))
+    kw.update(overrides)
+    return type(p)(**kw)
+
+
 def check_hydrodynamics(name: str) -> None:
     """ParameterError naming ``hydrodynamics`` and the levels unless ``name`` is one of them."""
     if name not in HYDRO_LEVELS:

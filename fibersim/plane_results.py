@@ -9,7 +9,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .model import ParameterError
+from .model import FiberModel, ParameterError
 from .plane_runs import Budget, get_budget
 
 # ---------------------------------------------------------------------------
@@ -138,7 +138,9 @@ class PlanesResult:
 
 
 #: the keyword arguments of `plane_finder` beyond the cell itself, with their defaults
-FINDER_DEFAULTS: dict[str, float] = {"h": 50.0, "k": 80.0, "l0": 1.01, "rtol": 1e-6, "atol": 1e-6}
+FINDER_DEFAULTS: dict[str, float] = {
+    name: float(FiberModel.param[name].default) for name in ("h", "k", "l0", "rtol", "atol")
+}
 
 
 def run_settings(budget: str | Budget, **model_kw: float) -> dict:

@@ -87,6 +87,10 @@ def get_budget(budget: str | Budget) -> Budget:
 # runs (the tasks)
 
 
+#: `FiberModel`'s defaults, which a `RunSpec`'s model settings take
+_DEFAULT = {name: FiberModel.param[name].default for name in ("hydrodynamics", "h", "k", "l0", "rtol", "atol")}
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One independent simulation segment: a fresh start at ``z0`` or a continuation from ``positions``."""
@@ -97,12 +101,12 @@ class RunSpec:
     z0: float
     n_flips: int
     t_max: float
-    hydrodynamics: str = "fts"
-    h: float = 50.0
-    k: float = 80.0
-    l0: float = 1.01
-    rtol: float = 1e-6
-    atol: float = 1e-6
+    hydrodynamics: str = _DEFAULT["hydrodynamics"]
+    h: float = _DEFAULT["h"]
+    k: float = _DEFAULT["k"]
+    l0: float = _DEFAULT["l0"]
+    rtol: float = _DEFAULT["rtol"]
+    atol: float = _DEFAULT["atol"]
     purpose: str = "map"
     positions: np.ndarray | None = field(default=None, repr=False, compare=False)
     time: float = 0.0

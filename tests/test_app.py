@@ -161,6 +161,19 @@ def test_the_level_selector_offers_the_live_levels_only(explorer):
         explorer.hydrodynamics = "mbsd42"
 
 
+def test_the_model_controls_are_the_models_parameters(explorer):
+    """N, A, z0, tilt, walls and the level are `FiberModel`'s declarations: its defaults, docs and bounds validate;
+    the sliders span the narrower softbounds (N ≤ 30, 0.01 ≤ A ≤ 5, z0 inside the channel)."""
+    for name in ("N", "A", "z0", "tilt", "walls", "hydrodynamics"):
+        mine, model = explorer.param[name], fs.FiberModel.param[name]
+        assert (mine.default, mine.doc) == (model.default, model.doc)
+        assert getattr(mine, "bounds", None) == getattr(model, "bounds", None)
+    assert explorer.param.N.get_soft_bounds() == (3, 30) and explorer.param.A.get_soft_bounds() == (0.01, 5.0)
+    assert explorer.param.z0.get_soft_bounds() == (0.5, fs.FiberModel().h - 0.5)
+    with pytest.raises(ValueError, match="N"):
+        explorer.N = 201
+
+
 @pytest.mark.parametrize("level", ["sd", "mbsd"])
 def test_the_same_start_at_sd_flips_clear_of_the_wall(explorer, level):
     """The near-field levels in the app: the start that touches the wall at fts (above) flips without contact."""

@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from fibersim.cli import main
+from fibersim import FiberModel
+from fibersim.cli import build_parser, main
 
 
 def test_run_prints_flip_table_and_writes_trajectory(tmp_path, capsys):
@@ -76,3 +77,33 @@ def test_warm_compiles_the_levels_asked_for_and_names_a_bad_one(capsys):
     assert all(float(ln.split()[1]) >= 0.0 for ln in lines)
     assert main(["warm", "--hydro", "stokes"]) == 2
     assert "'stokes' is not a hydrodynamic level" in capsys.readouterr().err
+
+
+def test_the_model_options_default_to_the_models_parameters():
+    args = build_parser().parse_args(["run"])
+    for name in ("N", "A", "k", "l0", "h", "z0", "tilt", "rtol", "atol"):
+        assert getattr(args, name) == FiberModel.param[name].default
+        assert type(getattr(args, name)) is type(FiberModel.param[name].default)
+    assert (
+        args.hydro == FiberModel.param["hydrodynamics"].default
+        and args.no_walls is not FiberModel.param["walls"].default
+    )
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--N", "2"], "N = 2 is invalid"),
+        (["--N", "2"], "allowed: an integer with 3 ≤ N ≤ 200"),
+        (["--N", "ten"], "N = 'ten' is not an integer; allowed: an integer with 3 ≤ N ≤ 200"),
+        (["--A", "0"], "allowed: a finite number with 0 < A ≤ 1e+06"),
+        (["--l0", "0.5"], "allowed: a finite number with 1 ≤ l0 ≤ 10"),
+        (["--rtol", "1"], "allowed: a finite number with 1e-12 ≤ rtol ≤ 0.1"),
+    ],
+)
+def test_a_bad_option_names_the_parameter_and_the_models_range(args, message, capsys):
+    try:
+        code = main(["run", "--quiet", "--t-end", "1", *args])
+    except SystemExit as exc:  # argparse's own conversion errors
+        code = exc.code
+    assert code == 2 and message in capsys.readouterr().err

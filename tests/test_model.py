@@ -64,3 +64,24 @@ def test_bad_combinations_fail_validation(kwargs, words):
 
 def test_no_wall_system_accepts_any_height():
     FiberModel(z0=-5.0, walls=False).validate()
+
+
+def test_a_parameter_declared_from_the_model_validates_with_the_models_bounds():
+    """`model_parameter`: another object's control for a model parameter keeps the model's kind, default, doc and
+    bounds; softbounds narrow only the slider range."""
+    import param
+
+    from fibersim.model import model_parameter
+
+    class Controls(param.Parameterized):
+        N = model_parameter("N", softbounds=(3, 30))
+        A = model_parameter("A")
+        hydrodynamics = model_parameter("hydrodynamics", objects=["fts", "sd"])
+
+    c = Controls()
+    assert (c.N, c.A, c.hydrodynamics) == (10, 0.2, "fts")
+    assert Controls.param.N.doc == FiberModel.param["N"].doc and Controls.param.N.get_soft_bounds() == (3, 30)
+    c.N = 100  # beyond the slider, inside the model's bounds
+    for name, bad in (("N", 201), ("N", 2.5), ("A", 0.0), ("hydrodynamics", "rpy")):
+        with pytest.raises(ValueError):
+            setattr(c, name, bad)
