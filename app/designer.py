@@ -14,8 +14,11 @@ from __future__ import annotations
 import threading
 import time
 import traceback
+from collections.abc import Callable
+from functools import partial
 
 import holoviews as hv
+import pandas as pd
 import panel as pn
 import param
 
@@ -114,6 +117,18 @@ def _si(obj: param.Parameterized, name: str, quantity: str, factor: float) -> fl
     return value * factor
 
 
+def _numeric(df: pd.DataFrame) -> pd.DataFrame:
+    """The table with its columns of numbers and None as floats (None → NaN), so that they show as 4 digits or –."""
+    out = df.copy()
+    for col in out.columns:
+        if out[col].dtype == object:
+            try:
+                out[col] = pd.to_numeric(out[col])
+            except (TypeError, ValueError):
+                pass  # a column of text
+    return out
+
+
 class Designer(pn.viewable.Viewer):
     """The fiber-sorting designer's page: inputs in physical units, a Design button, planes, curves, verdict."""
 
@@ -141,12 +156,14 @@ class Designer(pn.viewable.Viewer):
         self.result: Design | None = None
         self._applying = False
         self._view: pn.Row | None = None
+        self._clock = None  # the periodic callback showing the time a design has taken, while one runs
+        self._doing, self._started = "", 0.0
         self._error = pn.pane.Alert("", alert_type="danger", visible=False, css_classes=["fs-design-error"],
                                     sizing_mode="stretch_width")  # fmt: skip
         self._warnings = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
         self._verdict = pn.pane.Markdown("", css_classes=["fs-verdict"], sizing_mode="stretch_width")
         self._plot = pn.pane.HoloViews(None, linked_axes=False, visible=False, css_classes=["fs-design-plot"])
-        self._table = pn.pane.DataFrame(None, index=False, float_format="{:.4g}".format, visible=False,
+        self._table = pn.pane.DataFrame(None, index=False, float_format="{:.4g}".format, na_rep="–", visible=False,
                                         css_classes=["fs-design-table"], sizing_mode="stretch_width")  # fmt: skip
         self._sources = pn.pane.Markdown("", styles={"font-size": "0.85em"}, sizing_mode="stretch_width")
         if self.channel_preset != CUSTOM:
@@ -208,23 +225,48 @@ class Designer(pn.viewable.Viewer):
             return None
         self.busy = True
         runs = f", then {len(fibers)} × {self.n_inlets} migration runs" if self.migrate else ""
-        self.status = (
+        self._doing = (
             f"Designing {len(fibers)} population{'s' if len(fibers) > 1 else ''}: planes from the shipped tables "
-            f"(or the plane finder where they do not cover a fiber: minutes){runs}…"
+            f"(or the plane finder where they do not cover a fiber: minutes to hours){runs}…"
         )
-        thread = threading.Thread(target=self._work, args=(fibers, channel, options), daemon=True)
+        self._started = time.perf_counter()
+        self.status = self._doing
+        doc = pn.state.curdoc  # served: the answer is shown on the event loop, after this callback's own updates
+        doc = doc if doc is not None and doc.session_context is not None else None
+        if doc is not None:  # the time so far, once a second
+            self._clock = pn.state.add_periodic_callback(self._tick, period=1000)
+        thread = threading.Thread(target=self._work, args=(fibers, channel, options, doc), daemon=True)
         thread.start()
         return thread
 
-    def _work(self, fibers: list[Fiber], channel: Channel, options: dict) -> None:
+    def _work(self, fibers: list[Fiber], channel: Channel, options: dict, doc) -> None:
+        """The worker thread: run the design, then show its answer (through ``doc``'s next tick when served)."""
         t0 = time.perf_counter()
         try:
-            self._show(design(fibers, channel, **options), time.perf_counter() - t0)
+            show = partial(self._show, design(fibers, channel, **options), time.perf_counter() - t0)
         except DesignError as exc:
-            self._show_error(str(exc))
+            show = partial(self._show_error, str(exc))
         except Exception as exc:  # a failed run: said on the page (and in the server's log), the page stays usable
             traceback.print_exc()
-            self._show_error(f"the design failed: {type(exc).__name__}: {exc}", note="")
+            show = partial(self._show_error, f"the design failed: {type(exc).__name__}: {exc}", note="")
+        if doc is None:
+            self._finish(show)
+        else:
+            doc.add_next_tick_callback(partial(self._finish, show))
+
+    def _tick(self) -> None:
+        if self.busy:
+            self.status = f"{self._doing} ({time.perf_counter() - self._started:.0f} s)"
+
+    def _finish(self, show: Callable[[], None]) -> None:
+        if self._clock is not None:
+            self._clock.stop()
+            self._clock = None
+        try:
+            show()
+        except Exception as exc:  # e.g. the result could not be drawn
+            traceback.print_exc()
+            self._show_error(f"the answer could not be shown: {type(exc).__name__}: {exc}", note="")
         finally:
             self.busy = False
 
@@ -239,7 +281,7 @@ class Designer(pn.viewable.Viewer):
         notes = [f"**{p.name}**: {w}" for p in result.populations for w in p.warnings]
         self._warnings.param.update(object="\n\n".join(notes), visible=bool(notes))
         self._plot.param.update(object=result.plot(), visible=True)
-        self._table.param.update(object=result.to_dataframe(), visible=True)
+        self._table.param.update(object=_numeric(result.to_dataframe()), visible=True)
         sources = [f"*{p.name}*: {p.fiber.source}" for p in result.populations if p.fiber.source]
         if result.channel.source:
             sources.append(f"*channel {result.channel.name}*: {result.channel.source}")
@@ -262,7 +304,7 @@ class Designer(pn.viewable.Viewer):
         return pn.Card(
             w.Select.from_param(f.param.preset, **sw),
             w.TextInput.from_param(f.param.fiber_name, **sw),
-            pn.Row(w.FloatInput.from_param(f.param.length_um, width=140),
+            pn.Row(w.FloatInput.from_param(f.param.length_um, width=140, css_classes=["fs-length"]),
                    w.FloatInput.from_param(f.param.diameter_um, width=140)),
             w.RadioButtonGroup.from_param(f.param.stiffness, **sw),
             w.FloatInput.from_param(f.param.youngs_modulus_gpa, visible=f.param.stiffness.rx() == E_GPA, **sw),
@@ -279,8 +321,8 @@ class Designer(pn.viewable.Viewer):
             w.IntSlider.from_param(self.param.n_fibers, **sw),
             *(self._fiber_card(i, f) for i, f in enumerate(self.fibers)),
             pn.pane.Markdown("**channel**", margin=(10, 10, 0, 10)),
-            w.Select.from_param(self.param.channel_preset, **sw),
-            pn.Row(w.FloatInput.from_param(self.param.width_um, width=140),
+            w.Select.from_param(self.param.channel_preset, css_classes=["fs-channel"], **sw),
+            pn.Row(w.FloatInput.from_param(self.param.width_um, width=140, css_classes=["fs-width"]),
                    w.FloatInput.from_param(self.param.max_speed_mm_s, width=140)),
             pn.Row(w.FloatInput.from_param(self.param.viscosity_mpa_s, width=140),
                    w.FloatInput.from_param(self.param.density_kg_m3, width=140)),
@@ -288,18 +330,18 @@ class Designer(pn.viewable.Viewer):
             w.Checkbox.from_param(self.param.migrate),
             w.IntSlider.from_param(self.param.n_inlets, **sw),
             w.RangeSlider.from_param(self.param.inlet, step=0.01, **sw),
-            w.FloatInput.from_param(self.param.t_end_s, **sw),
+            w.FloatInput.from_param(self.param.t_end_s, css_classes=["fs-t-end"], **sw),
             pn.Row(w.Button.from_param(self.param.design, color="primary", disabled=self.param.busy,
                                        css_classes=["fs-design"], width=120),
                    pn.indicators.LoadingSpinner(value=self.param.busy, size=30)),
-            pn.pane.Markdown(self.param.status, css_classes=["fs-design-status"], **sw),
             width=330,
         )  # fmt: skip
 
     def __panel__(self) -> pn.viewable.Viewable:
         if self._view is not None:
             return self._view
-        results = pn.Column(self._error, self._verdict, self._warnings, self._plot, self._table, self._sources,
+        status = pn.pane.Markdown(self.param.status, css_classes=["fs-design-status"], sizing_mode="stretch_width")
+        results = pn.Column(status, self._error, self._verdict, self._warnings, self._plot, self._table, self._sources,
                             sizing_mode="stretch_width")  # fmt: skip
         self._view = pn.Row(self.controls(), results, sizing_mode="stretch_width")
         return self._view

@@ -144,3 +144,43 @@ def test_downloads(app_page, tmp_path):
     nc = tmp_path / "fiber.nc"
     dl.value.save_as(nc)
     assert nc.read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"
+
+
+DESIGNER_SCREENSHOT = ROOT / "docs" / "images" / "designer.png"
+
+
+def test_designer_page(app_page):
+    """The designer's tab: a fiber wider than the channel shows its message; the PDMS preset pair in glycerol
+    gives the verdict, both planes in the table and the plots; saves docs/images/designer.png."""
+    from fibersim.designer import PRESET_CHANNELS, PRESETS, design
+
+    page = app_page
+    page.get_by_text("sorting designer").first.click()
+    width = page.locator(".fs-width input").first
+    width.fill("8")  # µm: narrower than the 10 µm fibers
+    width.press("Enter")
+    page.locator(".fs-design button").first.click()
+    page.get_by_text("is not narrower than the channel width").first.wait_for(timeout=20_000)
+    assert "diameter = 1e-05 m" in page.locator(".fs-design-error p").first.inner_text()
+    page.locator(".fs-channel select").first.select_option("glycerol-500um")
+    t_end = page.locator(".fs-t-end input").first
+    t_end.fill("0.5")  # s per start: 15 000 d/v_m, a few seconds of runs
+    t_end.press("Enter")
+    drawn_before = len([c for c in canvases(page) if c["drawn"]])
+    page.locator(".fs-design button").first.click()
+    page.get_by_text("Done in").first.wait_for(timeout=120_000)
+    verdict = page.locator(".fs-verdict p").first.inner_text()
+    assert "pdms-10um and pdms-long separate" in verdict, verdict
+    assert page.locator(".fs-design-error").first.is_hidden()
+    expected = design([PRESETS["pdms-10um"], PRESETS["pdms-10um"].with_length(202e-6, "pdms-long")],
+                      PRESET_CHANNELS["glycerol-500um"], migrate=False)  # fmt: skip
+    table = page.locator(".fs-design-table table").first.inner_text()
+    assert "None" not in table and not re.search(r"\bnan\b", table, re.I), table  # missing values show as –
+    for pop in expected.populations:
+        assert pop.name in table and f"{pop.planes[0].z_c_um:.4g}" in table, (pop.name, table)
+    # the channel with the planes and the migration curves: two more plots drawn
+    assert wait_until(lambda: len([c for c in canvases(page) if c["drawn"]]) >= drawn_before + 2, app_page=page)
+    page.wait_for_timeout(1_000)
+    DESIGNER_SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(DESIGNER_SCREENSHOT), full_page=True)
+    assert DESIGNER_SCREENSHOT.stat().st_size > 20_000
