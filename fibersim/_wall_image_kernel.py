@@ -7,7 +7,7 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def cartesian_images(dx: float, dy: float, zi: float, zj: float, a: float, out: np.ndarray) -> None:
     """The 12 x 12 image couplings (units 1/(8πη)) of bead i at height zi from bead j at zj into ``out``.
 

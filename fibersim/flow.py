@@ -75,7 +75,7 @@ _S2 = np.sqrt(2.0)
 _FAXEN = BEAD_RADIUS * BEAD_RADIUS / 6.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def bead_ambient_strain(pos: np.ndarray, flow: np.ndarray) -> np.ndarray:
     """E∞ at each bead (5N,) in the 5-basis of `fibersim.stresslets`: only the xz component γ̇/√2."""
     n = pos.shape[0]
@@ -85,7 +85,7 @@ def bead_ambient_strain(pos: np.ndarray, flow: np.ndarray) -> np.ndarray:
     return e
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def bead_free_stream(pos: np.ndarray, flow: np.ndarray, faxen: bool) -> np.ndarray:
     """v0(r_i) at each bead (3N,), with ``faxen`` plus the Faxén term (a²/6)∇²v0."""
     n = pos.shape[0]

@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def elastic_energy(pos: np.ndarray, k: float, l0: float, A: float) -> float:
     """Total elastic energy U_e + U_b (units f0·d) of positions (N, 3)."""
     n = pos.shape[0]
@@ -33,7 +33,7 @@ def elastic_energy(pos: np.ndarray, k: float, l0: float, A: float) -> float:
     return u
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def stretching_force(pos: np.ndarray, k: float, l0: float, out: np.ndarray) -> None:
     """Add the Hookean spring forces (N, 3) of positions (N, 3) to ``out``."""
     n = pos.shape[0]
@@ -51,7 +51,7 @@ def stretching_force(pos: np.ndarray, k: float, l0: float, out: np.ndarray) -> N
         out[b, 2] += s * tz
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def bending_force(pos: np.ndarray, A: float, l0: float, out: np.ndarray) -> None:
     """Add the bending forces (N, 3) of positions (N, 3) to ``out``."""
     n = pos.shape[0]
@@ -76,7 +76,7 @@ def bending_force(pos: np.ndarray, A: float, l0: float, out: np.ndarray) -> None
             out[b + 2, d] += -g2[d]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def elastic_force(pos: np.ndarray, k: float, l0: float, A: float) -> np.ndarray:
     """Total internal force (N, 3) on each bead: stretching plus bending."""
     out = np.zeros_like(pos)
@@ -85,14 +85,14 @@ def elastic_force(pos: np.ndarray, k: float, l0: float, A: float) -> np.ndarray:
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _add_block(kmat: np.ndarray, i: int, j: int, blk: np.ndarray, sign: float) -> None:
     for p in range(3):
         for q in range(3):
             kmat[3 * i + p, 3 * j + q] += sign * blk[p, q]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def elastic_stiffness(pos: np.ndarray, k: float, l0: float, A: float) -> np.ndarray:
     """Force Jacobian ``K = ∂F/∂r = −∇∇(U_e + U_b)`` in closed form (3N, 3N), banded (|i − j| ≤ 2).
 
@@ -148,7 +148,7 @@ def elastic_stiffness(pos: np.ndarray, k: float, l0: float, A: float) -> np.ndar
     return kmat
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def elastic_stiffness_fd(pos: np.ndarray, k: float, l0: float, A: float) -> np.ndarray:
     """Force Jacobian ``K = ∂F/∂r`` (3N, 3N) by central differences of the analytic force (reference)."""
     n = pos.shape[0]

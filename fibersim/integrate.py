@@ -63,7 +63,7 @@ NEAR_FIELD_AT_LEVEL = tuple(level.near_field for level in LEVELS)
 OVERLAP_LIMIT = -0.1
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rhs(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> np.ndarray:
     """Right-hand side f(y) (3N,) for flattened positions y (3N,); elastic = (k, l0, A)."""
     n = y.shape[0] // 3
@@ -72,7 +72,7 @@ def rhs(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elas
     return bead_velocity(pos, force, level, walls, h, flow).reshape(3 * n)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> tuple:
     """f(y) (3N,) and the W-method Jacobian ``M K + ∂v0/∂r`` (3N, 3N)."""
     n = y.shape[0] // 3
@@ -87,7 +87,7 @@ def rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.
     return f, jac
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def hermite(y0: np.ndarray, f0: np.ndarray, y1: np.ndarray, f1: np.ndarray, dt: float, theta: float) -> np.ndarray:
     """Cubic Hermite interpolant at fraction ``theta`` of a step of length ``dt``."""
     t2 = theta * theta
@@ -100,13 +100,13 @@ def hermite(y0: np.ndarray, f0: np.ndarray, y1: np.ndarray, f1: np.ndarray, dt: 
     )
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def flip_function(y: np.ndarray) -> float:
     """End-to-end x component ``x_N - x_1`` (zero at a flip)."""
     return y[y.shape[0] - 3] - y[0]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def wall_gap(y: np.ndarray, h: float) -> float:
     """Smallest distance of a bead centre from its contact height (a or h - a); ≤ 0 is contact."""
     g = 1e300
@@ -116,7 +116,7 @@ def wall_gap(y: np.ndarray, h: float) -> float:
     return g
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def closest_pair(y: np.ndarray) -> tuple:
     """The closest two beads of flattened positions y (3N,): ``(gap, i, j)``, gap = centre distance − 2a (d)."""
     n = y.shape[0] // 3
@@ -132,7 +132,7 @@ def closest_pair(y: np.ndarray) -> tuple:
     return np.sqrt(best) - 2.0 * BEAD_RADIUS, bi, bj
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def locate(y0: np.ndarray, f0: np.ndarray, y1: np.ndarray, f1: np.ndarray, dt: float, kind: int, h: float) -> float:
     """Fraction θ ∈ [0, 1] of the step where the event function (FLIP or WALL) changes sign."""
     lo, hi = 0.0, 1.0
@@ -151,7 +151,7 @@ def locate(y0: np.ndarray, f0: np.ndarray, y1: np.ndarray, f1: np.ndarray, dt: f
     return 0.5 * (lo + hi)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _error_norm(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float, atol: float) -> float:
     n = y0.shape[0] // 3
     cen = np.zeros(3)
@@ -170,7 +170,7 @@ def _error_norm(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float, at
     return np.sqrt(s / (3 * n))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def stepper(
     y: np.ndarray,
     t: float,
@@ -310,7 +310,7 @@ def _level_stepper(level: Level):
 
     level_stepper.__name__ = level_stepper.__qualname__ = f"stepper_{level.name}"  # its own numba cache index
     level_stepper.__doc__ = f"`stepper` at the ``{level.name}`` level."
-    return nb.njit(cache=True, error_model="numpy")(level_stepper)
+    return nb.njit(cache=True, nogil=True, error_model="numpy")(level_stepper)
 
 
 #: the compiled stepper of each level, indexed by its code

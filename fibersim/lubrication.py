@@ -217,7 +217,7 @@ _REM_T = np.ascontiguousarray(_REM.T)
 # --------------------------------------------------------------------------------------
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _xc_exact(xi):
     """X11C, X12C from Jeffery's (1915) sums (counter-rotation = sphere-wall problem)."""
     if xi < _XC_SERIES_MIN_XI:
@@ -239,7 +239,7 @@ def _xc_exact(xi):
     return 0.5 * (diff + summ), 0.5 * (summ - diff)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _scalars_exact(xi, raw_t, rem_t, gtab, par, c0, idx, out):
     """Fill out[22] with the exact scalars at gap xi (> 0).
 
@@ -306,7 +306,7 @@ NEAR_FIELD = _near_field_table()
 _NF = np.array([NEAR_FIELD[n] for n in SCALAR_NAMES])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _scalars_asymptotic(xi, nf, keep_const, out):
     lg = math.log(1.0 / xi)
     for k in range(nf.shape[0]):
@@ -364,7 +364,7 @@ def resistance_scalar(name, xi, model="exact"):
 # --------------------------------------------------------------------------------------
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def smooth_cutoff(x, x_on, x_off):
     """1 for x <= x_on, 0 for x >= x_off, C2-smooth quintic step in between."""
     if x <= x_on:

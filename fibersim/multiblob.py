@@ -231,7 +231,7 @@ SHELL_42S = shell_constants(SHELL42_RADIUS * icosphere(SHELL42_BLOBS), BLOB42_RA
 # ----------------------------------------------------------------------------- compiled kernels
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def blob_mobility(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
     """Blob mobility (3BN, 3BN) of the beads' B-blob shells (`shell_constants`) at bead centres pos (N, 3), walls'
     images included."""
@@ -246,7 +246,7 @@ def blob_mobility(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.nd
     return scale * translational_mobility(blobs, walls, h * scale)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def shells_resistance(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
     """The shells' resistance on the (U, Ω) rows, (6N, 11N): columns (U, Ω) bead-major, then E bead-major.
 
@@ -255,7 +255,7 @@ def shells_resistance(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> n
     return _block_gram_rows(blob_mobility(pos, walls, h, shell), shell[2], pos.shape[0])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _block_gram_rows(m: np.ndarray, kp: np.ndarray, n: int) -> np.ndarray:
     """The (U, Ω) rows (6n, 11n) of KPᵀ m⁻¹ KP for SPD m (nb, nb), KP block-diagonal with n copies of kp (b, 11).
 
@@ -294,7 +294,7 @@ def _block_gram_rows(m: np.ndarray, kp: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def free_pair_shells_resistance(rvec: np.ndarray, shell: tuple) -> np.ndarray:
     """`shells_resistance` (12, 22) of a free pair of shells at separation rvec (3,) (bead 0 → bead 1).
 
@@ -335,7 +335,7 @@ def free_pair_shells_resistance(rvec: np.ndarray, shell: tuple) -> np.ndarray:
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _far_field_rows(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """The FTS far-field resistance J G⁻¹ J on the (U, Ω) rows, (6N, 11N), in `shells_resistance`'s columns."""
     n = pos.shape[0]
@@ -344,7 +344,7 @@ def _far_field_rows(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     return uo_rows(r, n)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _add_block(dst: np.ndarray, src: np.ndarray, beads: np.ndarray, n_dst: int, sign: float) -> None:
     """dst (6N, 11N) += sign · src (6m, 11m) of the beads ``beads`` (m,), both in `shells_resistance`'s columns."""
     m = beads.shape[0]
@@ -358,7 +358,7 @@ def _add_block(dst: np.ndarray, src: np.ndarray, beads: np.ndarray, n_dst: int, 
                     dst[ro, 6 * n_dst + 5 * beads[q] + c] += sign * src[6 * p + a, 6 * m + 5 * q + c]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
     """R_mb − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)] − Σ_pairs [two-body part, mb − ff], (U, Ω) rows (6N, 11N)."""
     n = pos.shape[0]
@@ -391,7 +391,7 @@ def _shells_beyond_pairs(pos: np.ndarray, walls: bool, h: float, shell: tuple) -
     return d
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def many_body_part(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.ndarray:
     """ΔR (6N, 11N): the shells' irreducible many-body part minus the FTS far field's, (U, Ω) rows.
 
@@ -400,7 +400,7 @@ def many_body_part(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> np.n
     return _shells_beyond_pairs(pos, walls, h, shell) - _far_field_rows(pos, walls, h)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def mbsd_rows(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> tuple:
     """R_MBSD on the (U, Ω) rows with the beads resolved as ``shell``: R_VV (6N, 6N) and R_VE (6N, 5N),
     Jeffrey–Onishi convention (as `sd`)."""
@@ -416,14 +416,14 @@ def mbsd_rows(pos: np.ndarray, walls: bool, h: float, shell: tuple) -> tuple:
     return rvv, np.ascontiguousarray(r[:, 6 * n :])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def shells_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray, shell: tuple) -> tuple:
     """Bead mobility (3N, 3N) and ambient bead velocity (3N,) of R_MBSD with the beads resolved as ``shell``."""
     rvv, rve = mbsd_rows(pos, walls, h, shell)
     return bead_mobility_from_rows(rvv, rve, pos, flow)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def shells_velocity(
     pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray, shell: tuple
 ) -> np.ndarray:
@@ -446,25 +446,25 @@ def shells_velocity(
 # its shell frozen in as a constant.
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def mbsd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``mbsd`` level (fitted 12-blob shells)."""
     return shells_mobility_and_ambient(pos, walls, h, flow, SHELL_12S)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def mbsd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """Bead velocities (N, 3) at the ``mbsd`` level under forces (N, 3)."""
     return shells_velocity(pos, force, walls, h, flow, SHELL_12S)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def mbsd42_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``mbsd42`` level (fitted 42-blob shells)."""
     return shells_mobility_and_ambient(pos, walls, h, flow, SHELL_42S)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def mbsd42_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """Bead velocities (N, 3) at the ``mbsd42`` level under forces (N, 3)."""
     return shells_velocity(pos, force, walls, h, flow, SHELL_42S)

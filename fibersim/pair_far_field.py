@@ -39,7 +39,7 @@ COEFFICIENTS = _load()
 HAVE_TABLE = COEFFICIENTS.shape[0] == 22
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def far_field_pair_scalars(r: float, coef: np.ndarray, out: np.ndarray) -> None:
     """The 22 scalars (22,) of R_2B,∞ at distance ``r`` in [R_MIN, R_MAX] from the series ``coef`` (22, n)."""
     x = 2.0 * (r - R_MIN) / (R_MAX - R_MIN) - 1.0

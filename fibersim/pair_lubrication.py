@@ -59,13 +59,13 @@ PAIR_XI_ON, PAIR_XI_OFF = 2.5, 4.0
 SINGULAR_XI_ON, SINGULAR_XI_OFF = 0.2, 0.8
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _strain_projections(d, q, v):
     """q_m = d.B_m.d and v_m = B_m.d for the orthonormal strain basis (that of `fibersim.stresslets`)."""
     _basis_projections(d[0], d[1], d[2], q, v)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _block(d, f, first, a, eta, fts, out):
     """Resistance block R^{alpha beta} (11x11 or 6x6) seen from sphere alpha.
 
@@ -123,7 +123,7 @@ def _block(d, f, first, a, eta, fts, out):
             out[6 + mm, 6 + nn] = cM * (1.5 * XM * qq + 2.0 * YM * (vv - qq) + ZM * (dl - 2.0 * vv + 0.5 * qq))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _pair_matrix(rvec, f, a, eta, fts, out):
     """Assemble the symmetric two-sphere matrix (22x22 or 12x12) from scalars f."""
     r = math.sqrt(rvec[0] ** 2 + rvec[1] ** 2 + rvec[2] ** 2)
@@ -300,7 +300,7 @@ def pair_lubrication_resistance(
     return w * (pair_resistance_matrix(r_vec, kind, "exact", a, eta, xi_min) - far_field)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def add_pair_block(out, blk, i, j, w):
     """out (nN, nN) += w · blk (2n, 2n), the two-sphere matrix of spheres i and j, sphere-major (n = 11 or 6)."""
     n = blk.shape[0] // 2
@@ -313,7 +313,7 @@ def add_pair_block(out, blk, i, j, w):
                     out[op + k, oq + m] += w * blk[p * n + k, q * n + m]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _assemble(pos, a, eta, fts, exact, xi_on, xi_off, xi_min, raw_t, rem_t, gtab, par, c0, idx, nf, out):
     n_b = pos.shape[0]
     n = 11 if fts else 6

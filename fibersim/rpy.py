@@ -32,7 +32,7 @@ _C8 = 1.0 / (8.0 * np.pi * VISCOSITY)  # 1/(8πη)
 _WALL = 1.0 / (8.0 * np.pi * VISCOSITY * BEAD_RADIUS)  # 1/(8πηa)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rpy_pair(rx: float, ry: float, rz: float, out: np.ndarray) -> None:
     """Free-space RPY block M_ij (3, 3) for separation r = r_i - r_j, into ``out``."""
     r2 = rx * rx + ry * ry + rz * rz
@@ -58,7 +58,7 @@ def rpy_pair(rx: float, ry: float, rz: float, out: np.ndarray) -> None:
     out[2, 2] = c1 + c2 * e2 * e2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def wall_self_correction(z: float, out: np.ndarray) -> None:
     """Add the single-wall (wall at 0) self correction for a bead at height z to ``out`` (3, 3)."""
     xi = _A / z
@@ -71,7 +71,7 @@ def wall_self_correction(z: float, out: np.ndarray) -> None:
     out[2, 2] += perp
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def wall_pair_correction(
     xi_: float, yi: float, zi: float, xj: float, yj: float, zj: float, sign: float, out: np.ndarray
 ) -> None:
@@ -136,7 +136,7 @@ def wall_pair_correction(
             out[p, q] += _WALL * c
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def translational_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """Monopole mobility matrix (3N, 3N): RPY, plus both walls' Blake corrections if ``walls``."""
     n = pos.shape[0]

@@ -56,7 +56,7 @@ OT_SELF = 1.0 / (8.0 * _PE * _A**3)
 ES_SELF_POS = 3.0 / (20.0 * _PE * _A**3)  # −M^ES_ii
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rotation_coefficients(r: float) -> tuple:
     """Scalars of the rotational RPY couplings at distance r (docs/rotation_couplings.md).
 
@@ -85,7 +85,7 @@ def rotation_coefficients(r: float) -> tuple:
     )
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _rotation_blocks(rx: float, ry: float, rz: float, of: np.ndarray, ot: np.ndarray, os_: np.ndarray) -> None:
     r = np.sqrt(rx * rx + ry * ry + rz * rz)
     e = np.array([rx / r, ry / r, rz / r])
@@ -107,7 +107,7 @@ def _rotation_blocks(rx: float, ry: float, rz: float, of: np.ndarray, ot: np.nda
         os_[2, m] = c_os * (e[0] * v[m, 1] - e[1] * v[m, 0])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def grand_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """Far-field grand mobility G (11N, 11N), bead-major, ``[U−u∞; Ω−ω∞; E∞] = G [F; T; S]``.
 
@@ -157,7 +157,7 @@ def grand_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     return g
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _flip_strain(r: np.ndarray) -> None:
     """R → J R J with J negating the strain rows/columns (bead-major, in place)."""
     n = r.shape[0]
@@ -168,7 +168,7 @@ def _flip_strain(r: np.ndarray) -> None:
             r[i, j] *= si * sj
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def pair_far_field_resistance(rvec: np.ndarray, out: np.ndarray) -> None:
     """R_2B,∞ (22, 22) of two beads at separation ``rvec`` (1 → 2): the inverse of their free-space grand
     mobility, Jeffrey–Onishi convention, into ``out`` (what `fibersim.pair_far_field` tabulates)."""
@@ -179,7 +179,7 @@ def pair_far_field_resistance(rvec: np.ndarray, out: np.ndarray) -> None:
     _flip_strain(out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """The near-field part L (11N, 11N) of R_SD = R∞ + L, Jeffrey–Onishi convention: the pairs' switched-off
     ``w (R_2B,exact − R_2B,∞)`` and, with ``walls``, each bead's sphere–wall lubrication."""
@@ -216,7 +216,7 @@ def sd_lubrication(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     return res
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """Stokesian-dynamics resistance R_SD = R∞ + L (11N, 11N) in Jeffrey–Onishi's convention."""
     res = np.linalg.inv(grand_mobility(pos, walls, h))
@@ -225,7 +225,7 @@ def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     return res
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _far_field_wall_resistance(z: float, out: np.ndarray) -> None:
     """Diagonal of the translational block of a lone bead's far-field resistance at height z above one wall.
 
@@ -244,7 +244,7 @@ def _far_field_wall_resistance(z: float, out: np.ndarray) -> None:
         out[p] = r[p, p]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
     """Sphere–wall lubrication (3,) for the translational diagonal of R_SD: both walls, exact − far field.
 
@@ -265,7 +265,7 @@ def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
         out[2] += w * (c * perp - far[2])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """Bead mobility (3N, 3N) and ambient bead velocity (3N,) at the ``sd`` level.
 
@@ -292,7 +292,7 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
     return m, u
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def sd_mobility_from_resistance(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """`sd_mobility_and_ambient` the direct way: R_SD formed (`sd_resistance`), R_VV inverted; the reference
     the tests hold the one-solve kernels to."""
@@ -301,7 +301,7 @@ def sd_mobility_from_resistance(pos: np.ndarray, walls: bool, h: float, flow: np
     return bead_mobility_from_rows(np.ascontiguousarray(r[:, : 6 * n]), np.ascontiguousarray(r[:, 6 * n :]), pos, flow)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _symmetrise(m: np.ndarray) -> None:
     """Symmetrise a mobility in place against round-off (the exact one is symmetric)."""
     for a_ in range(m.shape[0]):
@@ -311,7 +311,7 @@ def _symmetrise(m: np.ndarray) -> None:
             m[b_, a_] = s
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def uo_rows(res11: np.ndarray, n: int) -> np.ndarray:
     """The (U, Ω) rows (6N, 11N) of a bead-major 11N matrix, columns reordered: (U, Ω) bead-major, then E."""
     out = np.empty((6 * n, 11 * n))
@@ -325,7 +325,7 @@ def uo_rows(res11: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def bead_mobility_from_rows(rvv: np.ndarray, rve: np.ndarray, pos: np.ndarray, flow: np.ndarray) -> tuple:
     """Bead mobility (3N, 3N) and ambient velocity (3N,) of force-given, torque-free, rigid beads from the
     (U, Ω) rows of a resistance: R_VV (6N, 6N), R_VE (6N, 5N) (Jeffrey–Onishi convention)."""
@@ -344,7 +344,7 @@ def bead_mobility_from_rows(rvv: np.ndarray, rve: np.ndarray, pos: np.ndarray, f
     return m, u
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _sd_system(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """The mixed problem's matrix (11N, 11N), the grand mobility G (11N, 11N) and E∞ (5N,) (`sd_velocity`)."""
     n = pos.shape[0]
@@ -372,7 +372,7 @@ def _sd_system(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tupl
     return a, g, einf
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _rigid_strain_rhs(einf: np.ndarray, n: int) -> np.ndarray:
     """The mixed problem's right-hand side (11N,) with no force: E∞ (5N,) in each bead's strain rows (rigid
     beads), zeros in its (U, Ω) rows (`sd_velocity`)."""
@@ -383,7 +383,7 @@ def _rigid_strain_rhs(einf: np.ndarray, n: int) -> np.ndarray:
     return b
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """Bead velocities (N, 3) at the ``sd`` level under forces (N, 3), without forming the mobility.
 

@@ -35,7 +35,7 @@ _S2 = np.sqrt(2.0)
 _S6 = np.sqrt(6.0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _far_coefficients(r: float) -> tuple:
     eps = _A * _A / (r * r)
     cu = -_C / (r * r)
@@ -49,7 +49,7 @@ def _far_coefficients(r: float) -> tuple:
     )
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _overlap_coefficients(r: float) -> tuple:
     rho = r / _A
     pe = np.pi * VISCOSITY
@@ -63,7 +63,7 @@ def _overlap_coefficients(r: float) -> tuple:
     )
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def stresslet_coefficients(r: float) -> tuple:
     """Scalar functions (c_u1, c_u2, c_e1, c_e2, c_e3) of the pair couplings at distance r.
 
@@ -80,7 +80,7 @@ def stresslet_coefficients(r: float) -> tuple:
     return _overlap_coefficients(r)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _basis_projections(e0: float, e1: float, e2: float, q: np.ndarray, v: np.ndarray) -> None:
     q[0] = (e0 * e0 - e1 * e1) / _S2
     v[0, 0], v[0, 1], v[0, 2] = e0 / _S2, -e1 / _S2, 0.0
@@ -94,7 +94,7 @@ def _basis_projections(e0: float, e1: float, e2: float, q: np.ndarray, v: np.nda
     v[4, 0], v[4, 1], v[4, 2] = 0.0, e2 / _S2, e1 / _S2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def stresslet_pair(rx: float, ry: float, rz: float, us: np.ndarray, es: np.ndarray) -> None:
     """Pair blocks M^US_ij (3, 5) and M^ES_ij (5, 5) for r = r_i - r_j, into ``us``, ``es``."""
     r = np.sqrt(rx * rx + ry * ry + rz * rz)
@@ -115,7 +115,7 @@ def stresslet_pair(rx: float, ry: float, rz: float, us: np.ndarray, es: np.ndarr
             es[n, m] = val
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def stresslet_matrices(pos: np.ndarray) -> tuple:
     """Global couplings: M^US (3N, 5N) and M^ES (5N, 5N) of positions (N, 3).
 
@@ -142,7 +142,7 @@ def stresslet_matrices(pos: np.ndarray) -> tuple:
     return mus, mes
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def cholesky_solve(lower: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Solve (L Lᵀ) X = B for a lower-triangular Cholesky factor L (n, n); B of shape (n, k)."""
     n = lower.shape[0]
@@ -161,7 +161,7 @@ def cholesky_solve(lower: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def forward_substitute(lower: np.ndarray, b: np.ndarray) -> None:
     """In place ``B ← L⁻¹ B`` for a lower-triangular L (n, n) and B (n, k), row by row (contiguous)."""
     n, k = b.shape

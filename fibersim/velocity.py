@@ -41,7 +41,7 @@ from .stresslets import cholesky_solve, forward_substitute, stresslet_matrices
 from .units import MU0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def free_draining_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """``none``: mobility μ0·I (3N, 3N) and the free stream v0(r_i) (3N,)."""
     n = pos.shape[0]
@@ -51,13 +51,13 @@ def free_draining_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, f
     return m, bead_free_stream(pos, flow, False)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rpy_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """``rpy``: RPY (+ Blake images) mobility (3N, 3N) and v0 + Faxén term (3N,)."""
     return translational_mobility(pos, walls, h), bead_free_stream(pos, flow, True)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def fts_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """``fts``: ``M^UF − M^US (LLᵀ)⁻¹ M^USᵀ`` (3N, 3N) and ``v0 + Faxén + M^US (LLᵀ)⁻¹ E∞`` (3N,)."""
     n = pos.shape[0]
@@ -74,14 +74,14 @@ def fts_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nd
     return m, u
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def free_draining_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """``none``: ``v0(r_i) + μ0 F_i`` (N, 3)."""
     n = pos.shape[0]
     return (bead_free_stream(pos, flow, False) + MU0 * force.reshape(3 * n)).reshape((n, 3))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rpy_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """``rpy``: ``v0 + Faxén + M^UF F`` (N, 3)."""
     n = pos.shape[0]
@@ -89,7 +89,7 @@ def rpy_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow
     return u.reshape((n, 3))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def fts_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> np.ndarray:
     """``fts``: ``v0 + Faxén + M^UF F + M^US S`` with the stresslets S of rigid beads (N, 3)."""
     n = pos.shape[0]
@@ -156,7 +156,7 @@ def _mobility_from(code: int):
                 return kernel(pos, walls, h, flow)
             raise ValueError(_BAD_LEVEL)
 
-        return nb.njit(error_model="numpy")(last)
+        return nb.njit(nogil=True, error_model="numpy")(last)
     rest = _mobility_from(code + 1)
 
     def this_or_rest(pos, level, walls, h, flow):
@@ -164,7 +164,7 @@ def _mobility_from(code: int):
             return kernel(pos, walls, h, flow)
         return rest(pos, level, walls, h, flow)
 
-    return nb.njit(error_model="numpy")(this_or_rest)
+    return nb.njit(nogil=True, error_model="numpy")(this_or_rest)
 
 
 def _velocity_from(code: int):
@@ -177,7 +177,7 @@ def _velocity_from(code: int):
                 return kernel(pos, force, walls, h, flow)
             raise ValueError(_BAD_LEVEL)
 
-        return nb.njit(error_model="numpy")(last)
+        return nb.njit(nogil=True, error_model="numpy")(last)
     rest = _velocity_from(code + 1)
 
     def this_or_rest(pos, force, level, walls, h, flow):
@@ -185,7 +185,7 @@ def _velocity_from(code: int):
             return kernel(pos, force, walls, h, flow)
         return rest(pos, force, level, walls, h, flow)
 
-    return nb.njit(error_model="numpy")(this_or_rest)
+    return nb.njit(nogil=True, error_model="numpy")(this_or_rest)
 
 
 _MOBILITY_ANY_LEVEL = _mobility_from(0)
@@ -210,13 +210,13 @@ def _velocity_at_overload(pos, force, level, walls, h, flow):
     return lambda pos, force, level, walls, h, flow: _VELOCITY_ANY_LEVEL(pos, force, level, walls, h, flow)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def mobility_and_ambient(pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray) -> tuple:
     """Effective mobility (3N, 3N) and ambient bead velocity (3N,) at a hydrodynamic level."""
     return _mobility_at(pos, level, walls, h, flow)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def bead_velocity(
     pos: np.ndarray, force: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray
 ) -> np.ndarray:
@@ -224,7 +224,7 @@ def bead_velocity(
     return _velocity_at(pos, force, level, walls, h, flow)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def bead_stresslets(pos: np.ndarray, force: np.ndarray, flow: np.ndarray) -> np.ndarray:
     """Stresslets (N, 5) of rigid beads at the ``fts`` level, in the orthonormal 5-basis."""
     n = pos.shape[0]

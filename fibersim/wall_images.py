@@ -46,7 +46,7 @@ _COL_IDX, _COL_VAL, _COL_CNT = _nonzeros(np.ascontiguousarray(PROJECT_COLS.T))
 _CART_MIRROR = np.array([1.0, 1.0, -1.0] + [s * t for s in (1.0, 1.0, -1.0) for t in (1.0, 1.0, -1.0)])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _project(cart: np.ndarray, out: np.ndarray) -> None:
     """``out`` (11, 11) = _C8 · PROJECT_ROWS @ cart (12, 12) @ PROJECT_COLS, from the projections' nonzeros."""
     tmp = np.zeros((11, 12))
@@ -63,7 +63,7 @@ def _project(cart: np.ndarray, out: np.ndarray) -> None:
             out[p, q] = _C8 * s
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def wall_image_block(dx: float, dy: float, zi: float, zj: float, out: np.ndarray) -> None:
     """The single-wall (z = 0) image block (11, 11), ``[U; Ω; −E]_i ← [F; T; S]_j``, into ``out``."""
     cart = np.empty((12, 12))
@@ -71,7 +71,7 @@ def wall_image_block(dx: float, dy: float, zi: float, zj: float, out: np.ndarray
     _project(cart, out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def add_wall_images(pos: np.ndarray, h: float, g: np.ndarray, skip_translation: bool) -> None:
     """Add both walls' images to the bead-major grand mobility ``g`` (11N, 11N) in place.
 

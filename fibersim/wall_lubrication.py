@@ -38,7 +38,7 @@ _PAR_C_LOG, _PAR_C0 = 8.0 / 15.0, 0.9588
 _BRENNER_MIN_EPS = 1e-3
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def brenner_perpendicular(h_over_a):
     """Brenner's (1961) exact drag factor lambda for a sphere moving normal to a plane wall.
 
@@ -68,13 +68,13 @@ def brenner_perpendicular(h_over_a):
     return 4.0 / 3.0 * sh * tot
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_perpendicular_nearfield(eps):
     """Near-wall asymptote 1/eps + (1/5) ln(1/eps) + 0.971 (Cox & Brenner 1967), eps = gap/a."""
     return 1.0 / eps + 0.2 * math.log(1.0 / eps) + 0.971
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_perpendicular_exact(eps):
     """Exact perpendicular drag factor at gap eps = delta/a: Brenner's series, or for
     eps < 1e-3 its asymptote with fitted O(eps ln eps) and O(eps) terms (error < 1e-6)."""
@@ -84,14 +84,14 @@ def wall_perpendicular_exact(eps):
     return brenner_perpendicular(1.0 + eps)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_parallel_nearfield(eps):
     """Near-wall asymptote -(8/15) ln(eps) + 0.9588 (Goldman, Cox & Brenner 1967) of the
     drag factor of a non-rotating sphere translating parallel to the wall, eps = gap/a."""
     return _PAR_C_LOG * math.log(1.0 / eps) + _PAR_C0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_rpy_perpendicular(eps):
     """Far-field (RPY / Rotne–Prager–Blake, Swan & Brady 2007) perpendicular drag factor:
     1 / (1 - 9/8 x + 1/2 x^3 - 1/8 x^5), x = a/z = 1/(1 + eps) (docs/model.md)."""
@@ -99,14 +99,14 @@ def wall_rpy_perpendicular(eps):
     return 1.0 / (1.0 - 1.125 * x + 0.5 * x**3 - 0.125 * x**5)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_rpy_parallel(eps):
     """Far-field (RPY-level) parallel drag factor 1 / (1 - 9/16 x + 1/8 x^3 - 1/16 x^5)."""
     x = 1.0 / (1.0 + eps)
     return 1.0 / (1.0 - 0.5625 * x + 0.125 * x**3 - 0.0625 * x**5)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_faxen_parallel(eps):
     """Faxén's method-of-reflections parallel drag factor
     1 / (1 - 9/16 x + 1/8 x^3 - 45/256 x^4 - 1/16 x^5), x = a/z = 1/(1 + eps)."""
@@ -114,7 +114,7 @@ def wall_faxen_parallel(eps):
     return 1.0 / (1.0 - 0.5625 * x + 0.125 * x**3 - 45.0 / 256.0 * x**4 - 0.0625 * x**5)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_parallel_approx(eps):
     """Parallel drag factor of a non-rotating sphere at gap eps = delta/a, all gaps.
 
@@ -131,7 +131,7 @@ def wall_parallel_approx(eps):
     return w * wall_parallel_nearfield(eps) + (1.0 - w) * wall_faxen_parallel(eps)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_exact_factors_nb(eps, w_on, w_off, eps_min):
     """``(w, λ_perp, λ_par)`` at the gap ``eps`` (clamped at ``eps_min``): the smooth switch-off weight and the
     exact perpendicular (Brenner) and parallel (`wall_parallel_approx`) drag factors; (0, 0, 0) beyond ``w_off``.
@@ -145,7 +145,7 @@ def wall_exact_factors_nb(eps, w_on, w_off, eps_min):
     return w, wall_perpendicular_exact(eps), wall_parallel_approx(eps)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_lubrication_coefficients_nb(eps, w_on, w_off, eps_min):
     """numba kernel of `wall_lubrication_coefficients` (all arguments explicit)."""
     w, perp, par = wall_exact_factors_nb(eps, w_on, w_off, eps_min)
@@ -167,7 +167,7 @@ def wall_lubrication_coefficients(eps, w_on=WALL_EPS_ON, w_off=WALL_EPS_OFF, eps
     return wall_lubrication_coefficients_nb(float(eps), float(w_on), float(w_off), float(eps_min))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def wall_lubrication_resistance_nb(z, h, a, eta, out):
     """numba kernel of `wall_lubrication_resistance`: writes the 3x3 matrix into out."""
     c = 6.0 * math.pi * eta * a
