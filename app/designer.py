@@ -46,7 +46,9 @@ def _number(**kw) -> param.Number:
 class FiberInput(param.Parameterized):
     """One fiber population, in µm and GPa or N·m²; a preset fills it from `fibersim.designer.PRESETS`."""
 
-    preset = param.Selector(default=CUSTOM, objects=[CUSTOM, *PRESETS], doc="a real fiber with published numbers")
+    preset = param.Selector(
+        default=CUSTOM, objects=[CUSTOM, *PRESETS], label="preset", doc="a real fiber with published numbers"
+    )
     fiber_name = param.String("fiber", label="name", doc="the population's name (unique in a design)")
     length_um = _number(default=101.0, label="length L (µm)", doc="fiber length L in µm")
     diameter_um = _number(default=10.0, label="diameter d (µm)", doc="fiber diameter d in µm")

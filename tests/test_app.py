@@ -464,6 +464,15 @@ def test_designer_preset_shows_planes():
     assert d.status.startswith("Done in")
 
 
+def test_designer_shows_the_warnings():
+    """The same A as in glycerol at 100× the speed and 1/100 the viscosity: Re ≈ 1300, warned on the page."""
+    d = shown_designer(migrate=False, channel_preset="glycerol-500um", n_fibers=1)
+    d.param.update(max_speed_mm_s=30_000.0, viscosity_mpa_s=14.1)
+    designed(d)
+    assert d.result.populations[0].planes and d._warnings.visible
+    assert re.search(r"\*\*pdms-10um\*\*: Reynolds number ρ v_m H / η = 1\.34e\+03 > 1", d._warnings.object)
+
+
 def test_designer_preset_fills_the_inputs_and_an_edit_makes_it_custom():
     d = Designer()
     f = d.fibers[2]
