@@ -97,7 +97,8 @@ def model_from_args(args: argparse.Namespace, **overrides) -> FiberModel:
     check_hydro(args.hydro)
     names = _MODEL_OPTIONS + _TOLERANCE_OPTIONS + (_START_OPTIONS if hasattr(args, "z0") else ())
     kw = {name: getattr(args, name) for name in names}
-    kw.update(walls=not args.no_walls, hydrodynamics=args.hydro, **overrides)
+    kw.update(walls=not args.no_walls, hydrodynamics=args.hydro)
+    kw.update(overrides)
     return FiberModel(**kw)
 
 
