@@ -25,6 +25,8 @@ kernels. `advance` is the Python entry.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
@@ -170,125 +172,169 @@ def _error_norm(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float, at
     return np.sqrt(s / (3 * n))
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def stepper(
-    y: np.ndarray,
-    t: float,
-    dt: float,
-    t_stop: float,
-    t_sample: float,
-    dt_sample: float,
-    samples: np.ndarray,
-    sample_times: np.ndarray,
-    level: int,
-    walls: bool,
-    h: float,
-    flow: np.ndarray,
-    elastic: np.ndarray,
-    rtol: float,
-    atol: float,
-    dt_max: float,
-) -> tuple:
-    """Step from (t, y) towards ``t_stop`` with error control, sampling every ``dt_sample``.
+class Stepped(NamedTuple):
+    """What `stepper` returns: how it stopped, the state reached, the last accepted step, and the counts."""
 
-    Returns ``(status, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f,
-    n_steps, n_rejected)``; on FLIP or WALL the last step (t_prev → t) holds the
-    event, on NONFINITE, COLLAPSE or OVERLAP ``y`` is the last good state (for
-    OVERLAP the one before the step that would have overlapped two beads too far).
-    """
-    n3 = y.shape[0]
-    max_samples = samples.shape[0]
-    n_samples = 0
-    n_steps = 0
-    n_rej = 0
-    f, jac = rhs_and_jacobian(y, level, walls, h, flow, elastic)
-    if not (np.all(np.isfinite(f)) and np.all(np.isfinite(jac))):
-        return (NONFINITE, t, y, dt, n_samples, t_sample, t, y, f, f, n_steps, n_rej)
-    eye = np.eye(n3)
-    ks = np.zeros((4, n3))
-    y_prev = y.copy()
-    f_prev = f.copy()
-    t_prev = t
-    # sample times are k·dt_sample (never accumulated), due when within 1e-12 of the time reached
-    just_rejected = False  # the last try was rejected: the next accepted step does not grow (Hairer–Wanner)
-    k_sample = np.int64(np.round(t_sample / dt_sample))
+    status: int  #: DONE, FLIP, WALL, NONFINITE, COLLAPSE, BUFFER_FULL or OVERLAP
+    t: float  #: the time reached (t0)
+    y: np.ndarray  #: positions at ``t`` (3N,)
+    dt: float  #: the step to try next (t0)
+    n_samples: int  #: samples written into the buffers
+    t_sample: float  #: the next sample time (t0)
+    t_prev: float  #: start of the last accepted step (t0)
+    y_prev: np.ndarray  #: positions at ``t_prev`` (3N,)
+    f_prev: np.ndarray  #: f(y_prev) (3N,)
+    f: np.ndarray  #: f(y) (3N,)
+    n_steps: int  #: accepted steps
+    n_rejected: int  #: rejected tries
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _due(t_sample: float, t: float) -> bool:
+    """Whether the sample time ``t_sample`` is reached at ``t`` (to 1e-12 relative: sample times are never summed)."""
+    return t_sample <= t + 1e-12 * max(1.0, abs(t))
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _write_samples(
+    samples: np.ndarray, sample_times: np.ndarray, n: int, k_sample: int, dt_sample: float,
+    t_prev: float, y_prev: np.ndarray, f_prev: np.ndarray, t: float, y: np.ndarray, f: np.ndarray,
+) -> tuple:  # fmt: skip
+    """Write the state at each sample time k·dt_sample the step t_prev → t reached (its dense output; at the
+    start, t_prev = t, the state y itself) into the buffers; return (samples written, next k)."""
+    dt_used = t - t_prev
     t_sample = k_sample * dt_sample
-    while t_sample <= t + 1e-12 * max(1.0, abs(t)) and n_samples < max_samples:
-        samples[n_samples] = y
-        sample_times[n_samples] = t_sample
-        n_samples += 1
+    while _due(t_sample, t) and n < samples.shape[0]:
+        if dt_used == 0.0:
+            samples[n] = y
+        else:
+            samples[n] = hermite(y_prev, f_prev, y, f, dt_used, (t_sample - t_prev) / dt_used)
+        sample_times[n] = t_sample
+        n += 1
         k_sample += 1
         t_sample = k_sample * dt_sample
+    return n, k_sample
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stages(
+    y: np.ndarray, f: np.ndarray, jac: np.ndarray, dt: float, level: int, walls: bool, h: float, flow: np.ndarray,
+    elastic: np.ndarray,
+) -> tuple:  # fmt: skip
+    """The four ROS34PW2 stages k_i (4, 3N) of a step ``dt`` from y (f = f(y)); False once one is not finite."""
+    n3 = y.shape[0]
+    winv = np.linalg.inv(np.eye(n3) - GAMMA * dt * jac)
+    ks = np.zeros((4, n3))
+    for i in range(4):
+        arg = y.copy()
+        corr = np.zeros(n3)
+        for j in range(i):
+            arg += dt * ALPHA[i, j] * ks[j]
+            corr += GAMMAS[i, j] * ks[j]
+        fi = f if i == 0 else rhs(arg, level, walls, h, flow, elastic)
+        ks[i] = winv @ (fi + dt * (jac @ corr))
+        if not np.all(np.isfinite(ks[i])):
+            return ks, False
+    return ks, True
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _try_step(
+    y: np.ndarray, f: np.ndarray, jac: np.ndarray, dt: float, level: int, walls: bool, h: float, flow: np.ndarray,
+    elastic: np.ndarray, rtol: float, atol: float,
+) -> tuple:  # fmt: skip
+    """One ROS34PW2 step ``dt`` from y: the new positions (3N,) and the error norm (inf on a non-finite stage)."""
+    ks, ok = _stages(y, f, jac, dt, level, walls, h, flow, elastic)
+    if not ok:
+        return y, np.inf
+    y_new = y.copy()
+    err = np.zeros(y.shape[0])
+    for i in range(4):
+        y_new += dt * B[i] * ks[i]
+        err += dt * (B[i] - B_EMBEDDED[i]) * ks[i]
+    return y_new, _error_norm(err, y, y_new, rtol, atol)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _shrunk(dt: float, en: float) -> float:
+    """The step to retry after a rejected one of error norm ``en``: a quarter if the step failed outright."""
+    if not np.isfinite(en):
+        return dt * 0.25
+    return dt * max(0.2, 0.9 * en ** (-1.0 / 3.0))
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _grown(dt: float, en: float, after_rejection: bool, dt_max: float) -> float:
+    """The next step after an accepted one of error norm ``en``; no growth right after a rejection (Hairer–Wanner)."""
+    fac = 5.0 if en < 1e-12 else min(5.0, max(0.2, 0.9 * en ** (-1.0 / 3.0)))
+    if after_rejection:
+        fac = min(fac, 1.0)
+    return min(dt * fac, dt_max)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def stepper(
+    y: np.ndarray, t: float, dt: float, t_stop: float, t_sample: float, dt_sample: float, samples: np.ndarray,
+    sample_times: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray,
+    rtol: float, atol: float, dt_max: float,
+) -> Stepped:  # fmt: skip
+    """Step from (t, y) towards ``t_stop`` with error control, sampling every ``dt_sample``.
+
+    Returns a `Stepped`; on FLIP or WALL the last step (t_prev → t) holds the event, on NONFINITE, COLLAPSE
+    or OVERLAP ``y`` is the last good state (for OVERLAP the one before the step that would have overlapped
+    two beads too far).
+    """
+    f, jac = rhs_and_jacobian(y, level, walls, h, flow, elastic)
+    if not (np.all(np.isfinite(f)) and np.all(np.isfinite(jac))):
+        return Stepped(NONFINITE, t, y, dt, 0, t_sample, t, y, f, f, 0, 0)
+    t_prev, y_prev, f_prev = t, y.copy(), f.copy()
+    n_steps = n_rejected = 0
+    after_rejection = False
+    k_sample = np.int64(np.round(t_sample / dt_sample))
+    n_samples, k_sample = _write_samples(samples, sample_times, 0, k_sample, dt_sample, t, y, f, t, y, f)
+    status = DONE
     while t < t_stop:
         if t_stop - t <= 1e-12 * max(1.0, abs(t_stop)):
             t = t_stop  # rounding left t an ulp short of t_stop: that is arrival, not a collapse
             break
-        if n_samples >= max_samples:
-            return (BUFFER_FULL, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
+        if n_samples >= samples.shape[0]:
+            status = BUFFER_FULL
+            break
         if t + dt > t_stop:
             dt = t_stop - t
         if dt < 1e-10 * max(1.0, abs(t)):
-            return (COLLAPSE, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
-        winv = np.linalg.inv(eye - GAMMA * dt * jac)
-        ok = True
-        for i in range(4):
-            arg = y.copy()
-            corr = np.zeros(n3)
-            for j in range(i):
-                arg += dt * ALPHA[i, j] * ks[j]
-                corr += GAMMAS[i, j] * ks[j]
-            fi = f if i == 0 else rhs(arg, level, walls, h, flow, elastic)
-            ks[i] = winv @ (fi + dt * (jac @ corr))
-            if not np.all(np.isfinite(ks[i])):
-                ok = False
-                break
-        if ok:
-            y_new = y.copy()
-            err = np.zeros(n3)
-            for i in range(4):
-                y_new += dt * B[i] * ks[i]
-                err += dt * (B[i] - B_EMBEDDED[i]) * ks[i]
-            en = _error_norm(err, y, y_new, rtol, atol)
-            ok = np.isfinite(en)
-        else:
-            en = np.inf
-        if not ok or en > 1.0:
-            n_rej += 1
-            just_rejected = True
-            if not ok:
-                dt *= 0.25
-            else:
-                dt *= max(0.2, 0.9 * en ** (-1.0 / 3.0))
+            status = COLLAPSE
+            break
+        y_new, en = _try_step(y, f, jac, dt, level, walls, h, flow, elastic, rtol, atol)
+        if not np.isfinite(en) or en > 1.0:
+            n_rejected += 1
+            after_rejection = True
+            dt = _shrunk(dt, en)
             continue
         if NEAR_FIELD_AT_LEVEL[level] and closest_pair(y_new)[0] < OVERLAP_LIMIT:
-            return (OVERLAP, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
+            status = OVERLAP
+            break
         f_new, jac_new = rhs_and_jacobian(y_new, level, walls, h, flow, elastic)
         if not np.all(np.isfinite(f_new)):
-            n_rej += 1
-            just_rejected = True
+            n_rejected += 1
+            after_rejection = True
             dt *= 0.25
             continue
         n_steps += 1
         t_prev, y_prev, f_prev = t, y, f
         t, y, f, jac = t + dt, y_new, f_new, jac_new
-        dt_used = t - t_prev
-        fac = 5.0 if en < 1e-12 else min(5.0, max(0.2, 0.9 * en ** (-1.0 / 3.0)))
-        if just_rejected:
-            fac = min(fac, 1.0)
-            just_rejected = False
-        dt = min(dt * fac, dt_max)
+        dt = _grown(dt, en, after_rejection, dt_max)
+        after_rejection = False
         if walls and wall_gap(y, h) <= 0.0:
-            return (WALL, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
-        while t_sample <= t + 1e-12 * max(1.0, abs(t)) and n_samples < max_samples:
-            theta = (t_sample - t_prev) / dt_used
-            samples[n_samples] = hermite(y_prev, f_prev, y, f, dt_used, theta)
-            sample_times[n_samples] = t_sample
-            n_samples += 1
-            k_sample += 1
-            t_sample = k_sample * dt_sample
+            status = WALL
+            break
+        n_samples, k_sample = _write_samples(
+            samples, sample_times, n_samples, k_sample, dt_sample, t_prev, y_prev, f_prev, t, y, f
+        )
         if (flip_function(y) > 0.0) != (flip_function(y_prev) > 0.0):
-            return (FLIP, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
-    return (DONE, t, y, dt, n_samples, t_sample, t_prev, y_prev, f_prev, f, n_steps, n_rej)
+            status = FLIP
+            break
+    return Stepped(status, t, y, dt, n_samples, k_sample * dt_sample, t_prev, y_prev, f_prev, f, n_steps, n_rejected)
 
 
 # One stepper per hydrodynamic level, each compiled (and cached) alone: the level reaches `stepper` as a
@@ -318,23 +364,10 @@ STEPPER_AT_LEVEL = tuple(_level_stepper(level) for level in LEVELS)
 
 
 def advance(
-    y: np.ndarray,
-    t: float,
-    dt: float,
-    t_stop: float,
-    t_sample: float,
-    dt_sample: float,
-    samples: np.ndarray,
-    sample_times: np.ndarray,
-    level: int,
-    walls: bool,
-    h: float,
-    flow: np.ndarray,
-    elastic: np.ndarray,
-    rtol: float,
-    atol: float,
-    dt_max: float,
-) -> tuple:
+    y: np.ndarray, t: float, dt: float, t_stop: float, t_sample: float, dt_sample: float, samples: np.ndarray,
+    sample_times: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray,
+    rtol: float, atol: float, dt_max: float,
+) -> Stepped:  # fmt: skip
     """`stepper` through the compiled stepper of ``level`` (`STEPPER_AT_LEVEL`): what `Simulation` calls."""
     return STEPPER_AT_LEVEL[level](
         y, t, dt, t_stop, t_sample, dt_sample, samples, sample_times, walls, h, flow, elastic, rtol, atol, dt_max

@@ -122,3 +122,26 @@ def test_bad_times_are_rejected():
         fs.run(fs.FiberModel(), -1.0)
     with pytest.raises(fs.ParameterError, match="t_end"):
         fs.run(fs.FiberModel(), float("nan"))
+
+
+def test_step_size_control():
+    """A rejected step retries at most 5× shorter (a quarter when it failed outright); an accepted one grows at
+    most 5×, not at all right after a rejection, and never past max_step."""
+    assert ig._shrunk(1.0, np.inf) == ig._shrunk(1.0, np.nan) == 0.25
+    assert ig._shrunk(1.0, 1e6) == 0.2 and ig._shrunk(1.0, 8.0) == pytest.approx(0.9 / 2.0)
+    assert ig._grown(1.0, 0.0, False, 10.0) == 5.0
+    assert ig._grown(1.0, 0.0, True, 10.0) == 1.0 and ig._grown(1.0, 0.5, True, 10.0) == 1.0
+    assert ig._grown(1.0, 1e-3, False, 2.0) == 2.0
+    assert ig._grown(1.0, 1.0, False, 10.0) == pytest.approx(0.9)
+
+
+def test_the_stepper_reports_by_name_and_samples_on_the_grid():
+    m = fs.FiberModel(N=5, A=2.0, z0=10.0, hydrodynamics="none")
+    sim = fs.Simulation(m)
+    y = sim._y.copy()
+    buf, tbuf = np.empty((20, y.size)), np.empty(20)
+    res = ig.advance(y, 0.0, 1e-2, 7.5, 0.0, 0.5, buf, tbuf, *sim._args)
+    assert res.status == ig.DONE and res.t == 7.5 and res.n_samples == 16 and res.t_sample == 8.0
+    np.testing.assert_array_equal(tbuf[: res.n_samples], 0.5 * np.arange(16))
+    np.testing.assert_array_equal(buf[0], y)  # the first sample is the start itself
+    assert res.n_steps > 0 and res.y.shape == y.shape and res.f.shape == y.shape
