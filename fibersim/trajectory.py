@@ -11,12 +11,12 @@ atomically (to a temporary name, then renamed).
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from .files import replacing
 from .observables import curvature, distance_to_wall, shear_to_bending, tumbling_times
 
 
@@ -85,18 +85,9 @@ def to_dataset(sim, times: np.ndarray, positions: np.ndarray, error: Exception |
 
 def save(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     """Write a trajectory to NetCDF (h5netcdf) atomically; return the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with replacing(path) as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return Path(path)
 
 
 def load(path: str | os.PathLike) -> xr.Dataset:
