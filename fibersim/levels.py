@@ -67,7 +67,7 @@ LEVELS: tuple[Level, ...] = (
         "mbsd42", 5, near_field=True, live=False, module="multiblob",
         mobility="mbsd42_mobility_and_ambient", velocity="mbsd42_velocity",
         description="mbsd with 42-blob shells: the resolution check of mbsd",
-        summary="the same with 42-blob shells: ~17× mbsd's cost",
+        summary="the same with 42-blob shells: the resolution check",
     ),
 )  # fmt: skip
 

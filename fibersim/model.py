@@ -20,9 +20,7 @@ from .flow import QuadraticFlow, poiseuille, simple_shear
 from .units import BEAD_RADIUS, HYDRO_CODE, HYDRO_LEVELS
 
 #: the loosest rtol and atol the near-field levels accept: their lubrication acts across the 0.01-wide gaps
-#: between neighbouring beads, which looser steps do not resolve (N = 10, A = 0.2 at `sd`: the smallest gap is
-#: 0.0076 at rtol 1e-6 and 1e-5, 0.0033 at 3e-5; at 1e-4 beads overlap by 0.36 and the steps thrash, 75× as many;
-#: docs/performance.md "The integrator's tolerance")
+#: between neighbouring beads, which looser steps do not resolve (docs/performance.md, the integrator's tolerance)
 NEAR_FIELD_MAX_TOL = 1e-5
 #: the levels with pair lubrication (`fibersim.levels.Level.near_field`)
 NEAR_FIELD_LEVELS = levels.NEAR_FIELD

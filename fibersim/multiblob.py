@@ -1,5 +1,5 @@
 """Levels ``mbsd`` and ``mbsd42``: the ``sd`` level plus the many-body hydrodynamics of rigid 12-blob (42-blob)
-beads (docs/model.md §3, the ``mbsd`` row, added by fibersim; issue 8; docs/validation.md §3c).
+beads (docs/model.md §3, the ``mbsd`` row, added by fibersim).
 
 Each bead of radius a is also a rigid shell of 12 blobs (an icosahedron; `icosphere`) whose pairwise RPY /
 Rotne–Prager–Blake blob mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the beads' higher
@@ -18,20 +18,15 @@ Since R_SD = R_ff + L (L: `stokesian.sd_lubrication`), the whole-fiber far field
 ``sd``'s (exact near contact, FTS far field beyond); what changes is the part of three beads and more, and
 of a pair with a wall. For one bead, or beads whose many-body part vanishes, this is ``sd`` exactly.
 
-Resolution (docs/validation.md §3c "Thirteenth session", §4). Up to the twelfth session the level used the
-touching shell `shell(12)` (translation exact, rotation −7 %, stresslet −4 %), which over-resolves the
-many-body change: against it, the N = 10 plane shifts keep 0.84–0.93 at 42 touching blobs and 0.38–0.79 at
-162 (first flip from the `sd` orbit), a rigid chain's tumbling slow-down 0.77, 0.57, 0.50 at 42, 162, 642.
-The sphere-fitted shell keeps 0.26–0.94 of the touching shell's plane shifts (0.33–0.88 on the first flip) and
-0.67 of the chain's slow-down: between 42 and 162 touching blobs at the cost of 12
-(`scripts/multiblob_reference.py --blobs 12s`, `scripts/chain_tumbling.py`).
-Cost (``mbsd``): one dense solve of the 36N blob mobility per evaluation (~10–20× ``sd``, docs/performance.md);
-the beads are force-given, torque-free and rigid as in ``sd``.
+Resolution: the sphere-fitted shell resolves the many-body change better than the touching shell `shell(12)`
+(translation exact, rotation −7 %, stresslet −4 %), which over-resolves it; the resolution study is in the docs
+(`scripts/multiblob_reference.py --blobs 12s`, `scripts/chain_tumbling.py`). Cost (``mbsd``): one dense solve of
+the 36N blob mobility per evaluation (docs/performance.md); the beads are force-given, torque-free and rigid as in
+``sd``.
 
 ``mbsd42`` is the same level with sphere-fitted 42-blob shells (`SHELL_42S`; translation and stresslet exact,
-rotation 0.982). It resolves the many-body change as 162 touching blobs do (first flips, a rigid chain's
-tumbling; docs/validation.md §3c "Fifteenth session"), for a dense solve of the 126N blob mobility: ~17× ``mbsd``,
-~200× ``sd``. A check of the resolution for long runs, too slow for the app. The kernels take the shell as an
+rotation 0.982), for a dense solve of the 126N blob mobility: the check of ``mbsd``'s resolution for long runs,
+too slow for the app. The kernels take the shell as an
 argument (`shell_constants`); each level's entry points freeze theirs in.
 """
 
@@ -192,8 +187,8 @@ def fit_sphere_shell(n_blobs: int = 12, blob_radius_range: tuple[float, float] |
 
 
 #: the level's shell: 12 blobs fitted to the sphere (`fit_sphere_shell(12)`): a lone shell has the exact
-#: translational and stresslet resistances and the rotational one to 1.0010 (the touching shell `shell(12)`,
-#: used up to the twelfth session, 1 / 0.928 / 0.962)
+#: translational and stresslet resistances and the rotational one to 1.0010 (the touching shell `shell(12)`:
+#: 1 / 0.928 / 0.962)
 SHELL_BLOBS = 12
 SHELL_RADIUS, BLOB_RADIUS = 0.3280249277425668, 0.28136451430794557
 SHELL_OFFSETS = SHELL_RADIUS * icosphere(SHELL_BLOBS)

@@ -27,8 +27,8 @@ _BLAS = None
 
 
 def _one_blas_thread():
-    """Context limiting BLAS/LAPACK to one thread: the matrices are small, and a threaded
-    OpenBLAS on a loaded machine was measured 250× slower on a 110×110 inverse."""
+    """Context limiting BLAS/LAPACK to one thread: the matrices are small, and a threaded OpenBLAS on a
+    loaded machine is far slower on them (docs/performance.md)."""
     global _BLAS
     if _BLAS is None:
         _BLAS = ThreadpoolController()

@@ -1,5 +1,5 @@
 """Near-field level ``sd``: Stokesian dynamics of force-given, torque-free, rigid beads
-(model.md §3, the ``sd`` row; issue 8).
+(model.md §3, the ``sd`` row).
 
 Following Durlofsky, Brady & Bossis (1987), the resistance matrix is
 
@@ -271,7 +271,7 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
 
     The mixed problem of `sd_velocity` solved for 3N + 1 right-hand sides at once (a unit force on each bead
     component, and the ambient strain): one LU of the 11N system instead of the inverses of G (11N) and R_VV
-    (6N) that `sd_mobility_from_resistance` takes; the same to round-off, ~15 % cheaper per call.
+    (6N) that `sd_mobility_from_resistance` takes; the same to round-off, and cheaper.
     """
     n = pos.shape[0]
     a, g, einf = _sd_system(pos, walls, h, flow)

@@ -10,7 +10,7 @@
   (`stokesian.py`).
 * ``mbsd`` (4): ``sd`` plus the many-body hydrodynamics (three beads and more, a pair
   with a wall) of beads resolved as rigid, sphere-fitted 12-blob shells (`multiblob.py`).
-* ``mbsd42`` (5): ``mbsd`` with sphere-fitted 42-blob shells: the resolution check, ~17× ``mbsd``'s cost.
+* ``mbsd42`` (5): ``mbsd`` with sphere-fitted 42-blob shells: the resolution check of ``mbsd``.
 
 The ambient flow is passed as its coefficients ``flow = (c0, c1, c2)`` of
 ``v0x = c0 + c1 z + c2 z²`` (see `flow.py`). Positions (N, 3), forces (N, 3),

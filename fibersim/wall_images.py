@@ -1,4 +1,4 @@
-"""Wall images of the force–torque–stresslet couplings (model.md §3, "Walls"; issue 8).
+"""Wall images of the force–torque–stresslet couplings (model.md §3, "Walls").
 
 `fibersim.rpy` gives the walls' correction of the translational (monopole)
 block only. Here every other block of the 11 × 11 pair and self grand mobility
