@@ -1,10 +1,11 @@
-"""The simulation side of the app: one `Run` per fiber, advanced by the session's worker thread.
+"""The simulation side of the app: one `Run` per fiber, advanced continuously in a thread of its own.
 
-A `Run` wraps a `fibersim.Simulation`. The worker calls `Run.advance` (which
-moves the fiber within a compute budget); the UI thread calls `Run.take` (new
-samples and a consistent snapshot of the state). They share only those, under
-a lock. Everything kept is bounded: the pending samples are drained every
-frame, the export history is thinned when it fills.
+A `Run` wraps a `fibersim.Simulation` and a worker thread that calls `Simulation.advance` in natural
+chunks (about 0.1 s of computing each, never cut per frame; numba's kernels release the interpreter
+lock) while someone watching wants more. Its samples (time, positions, z_m, κ) go into a bounded
+history that views read at display rate and the NetCDF export saves. Runs are shared: `acquire`
+returns the running `Run` of the same model to everyone who asks for it, `release` stops it when
+its last watcher leaves.
 """
 
 from __future__ import annotations
@@ -21,9 +22,13 @@ import time
 import numpy as np
 
 import fibersim as fs
+from fibersim import levels as registry
+from fibersim.observables import curvature, distance_to_wall
 
-#: trajectory samples kept for the NetCDF export (thinned by half when full)
+#: trajectory samples kept (thinned by half when full): the views' replay and the NetCDF export
 HISTORY_LENGTH = 8000
+#: computing seconds of one `Simulation.advance` call (a chunk ends on a clipped step: not too many)
+CHUNK_S = 0.1
 
 _warm_lock = threading.Lock()
 _warm = {"done": False, "seconds": None}
@@ -40,14 +45,16 @@ def warm_up() -> float:
 
 _precompile: dict = {"proc": None}
 
+#: the app's levels besides the default one, which `warm_up` compiles in the server (`fibersim.levels.Level.live`)
+OTHER_LIVE_LEVELS = tuple(name for name in registry.LIVE if name != fs.FiberModel.param["hydrodynamics"].default)
 
-def precompile_in_background(levels: tuple[str, ...] = ("rpy", "none", "sd", "mbsd")) -> subprocess.Popen | None:
+
+def precompile_in_background(levels: tuple[str, ...] = OTHER_LIVE_LEVELS) -> subprocess.Popen | None:
     """Compile the other levels' kernels into numba's disk cache in a separate, niced process; once per process.
 
-    Each level compiles on its first use (about 20 s, and 60 s for ``sd``, on a fresh machine), and a compile
-    holds the interpreter lock: done in the server, it would stall every session when a user first picks
-    another level. Done here, the server later loads that level from the cache in about a second.
-    ``FIBERSIM_PRECOMPILE=0`` turns it off. Returns the process (None when off or already started).
+    A level compiles on its first use (20–60 s on a fresh machine); done here, the server later loads it from
+    the cache in about a second. ``FIBERSIM_PRECOMPILE=0`` turns it off. Returns the process (None when off
+    or already started).
     """
     if os.environ.get("FIBERSIM_PRECOMPILE", "1") == "0" or _precompile["proc"] is not None:
         return None
@@ -67,110 +74,190 @@ def fmt(x, digits: int = 4, unit: str = "") -> str:
         return "–"
     if not math.isfinite(v):
         return "–"
-    s = f"{v:.{digits}g}"
-    return f"{s} {unit}".rstrip()
+    return f"{v:.{digits}g} {unit}".rstrip()
+
+
+def nice_step(x: float) -> float:
+    """``x`` rounded down to 1, 2 or 5 times a power of ten (a stable sampling grid)."""
+    if not (x > 0 and math.isfinite(x)):
+        return 1.0
+    e = math.floor(math.log10(x))
+    m = x / 10**e
+    return float((5 if m >= 5 else 2 if m >= 2 else 1) * 10**e)
+
+
+def model_key(model: fs.FiberModel) -> tuple:
+    """What makes two runs the same: every parameter of the model."""
+    return tuple(sorted((k, repr(v)) for k, v in model.param.values().items() if k != "name"))
 
 
 class Run:
-    """One fiber in one system (walls or no walls)."""
+    """One fiber in one system, computed in its own thread while a watcher wants more of it."""
 
     def __init__(self, model: fs.FiberModel):
         self.model = model
         self.walls = bool(model.walls)
         self.label = "walls" if self.walls else "no walls"
         self.sim = fs.Simulation(model)  # raises ParameterError for a bad model
-        self.lock = threading.Lock()  # pending samples and snapshot
-        self.step_lock = threading.Lock()  # held while the simulation moves
         self.error: fs.SimulationError | None = None
-        self.rate = 1500.0 * (10.0 / model.N) ** 2  # simulated time per compute second, learned
-        self.achieved = 0.0  # simulated time advanced in the last frame
-        self._pending_t: list[np.ndarray] = []
-        self._pending_p: list[np.ndarray] = []
+        self.rate = 1000.0 * (10.0 / model.N) ** 2  # simulated time per computing second, learned
+        self.dt_sample = 1.0
+        self.watchers = 0
+        self._wants: dict[int, float] = {}  # watcher id -> simulated time it wants computed
+        self._lock = threading.Lock()  # the history and the simulation's state
+        self._wake = threading.Condition(self._lock)
+        self._stopped = False
+        self._thread: threading.Thread | None = None
         pos = self.sim.positions
-        self.snapshot = (self.sim.time, pos, 0, None, None)  # (t, positions, n_flips, event, error)
-        self.hist_t = np.array([self.sim.time])
-        self.hist_p = pos[None].copy()
+        self.t = np.array([self.sim.time])
+        self.pos = pos[None].copy()
+        self.zm = np.atleast_1d(distance_to_wall(self.pos, model.h)).astype(float)
+        self.kappa = np.nan_to_num(np.atleast_1d(curvature(self.pos)).astype(float))
+        self.flips: list = []
+
+    @property
+    def time(self) -> float:
+        """The simulated time computed so far."""
+        return float(self.t[-1])
 
     @property
     def done(self) -> bool:
         """The run cannot go on: a wall contact or a numerical fault stopped it."""
         return self.sim.stopped or self.error is not None
 
-    def _keep(self, t: np.ndarray, p: np.ndarray) -> None:
-        self.hist_t = np.concatenate([self.hist_t, t])
-        self.hist_p = np.concatenate([self.hist_p, p])
-        if len(self.hist_t) > HISTORY_LENGTH:
-            keep = np.r_[np.arange(0, len(self.hist_t) - 1, 2), len(self.hist_t) - 1]
-            self.hist_t, self.hist_p = self.hist_t[keep], self.hist_p[keep]
+    @property
+    def alive(self) -> bool:
+        """Whether its thread runs."""
+        return self._thread is not None and self._thread.is_alive()
 
-    def advance(self, span: float, budget: float, dt_sample: float) -> float:
-        """Move by up to ``span`` of simulated time within ``budget`` seconds of compute; return the time moved."""
-        if self.done or span <= 0:
-            self.achieved = 0.0
-            return 0.0
-        t_start = time.perf_counter()
-        t_sim0 = self.sim.time
-        # one call per frame: each call re-evaluates the Jacobian and ends on a clipped step, so
-        # cutting a frame into smaller calls costs more than it gives (numba holds the GIL meanwhile).
-        # At least one natural step: where one step costs more than the budget (mbsd), a goal from the
-        # rate alone clips every step shorter, the measured rate falls, and the run crawls to a halt
-        goal = t_sim0 + min(span, max(0.9 * self.rate * budget, self.sim.step_size))
-        with self.step_lock:
+    def want(self, watcher: int, until: float, speed: float) -> None:
+        """``watcher`` wants the run computed up to ``until`` (t0), sampled for play at ``speed`` (t0/s)."""
+        with self._wake:
+            self._wants[watcher] = until
+            self.dt_sample = max(self.dt_sample if len(self._wants) > 1 else 0.0, nice_step(speed / 60.0))
+            if self._thread is None and not self._stopped:
+                self._thread = threading.Thread(target=self._work, name=f"fibersim-run-{id(self):x}", daemon=True)
+                self._thread.start()
+            self._wake.notify()
+
+    def unwant(self, watcher: int) -> None:
+        """``watcher`` wants nothing more for now (paused)."""
+        with self._wake:
+            self._wants.pop(watcher, None)
+
+    def _goal(self) -> float | None:
+        wanted = max(self._wants.values(), default=-math.inf)
+        if self._stopped or self.done or wanted <= self.time:
+            return None
+        return min(wanted, self.time + max(self.rate * CHUNK_S, 4.0 * self.sim.step_size, self.dt_sample))
+
+    def _work(self) -> None:
+        """The worker thread: advance in chunks while a watcher wants more, sleep otherwise."""
+        while True:
+            with self._wake:
+                while (goal := self._goal()) is None:
+                    if self._stopped:
+                        return
+                    self._wake.wait()
+                dt_sample = self.dt_sample
+            t0, c0 = self.sim.time, time.perf_counter()
             try:
-                times, pos = self.sim.advance(goal, dt_sample)
+                times, pos = self.sim.advance(goal, dt_sample)  # numba releases the lock meanwhile
             except fs.SimulationError as exc:
+                times, pos = getattr(exc, "samples", (np.empty(0), np.empty((0, self.model.N, 3))))
+                times, pos = np.r_[times, exc.time], np.concatenate([pos, np.asarray(exc.positions)[None]])
                 self.error = exc
+            except Exception as exc:  # never die silently: the views show it
+                self.error = fs.SimulationError(f"{type(exc).__name__}: {exc}", self.sim.time, self.sim.positions)
                 times, pos = np.empty(0), np.empty((0, self.model.N, 3))
-        with self.lock:
-            if len(times):
-                self._pending_t.append(times)
-                self._pending_p.append(pos)
-                self._keep(times, pos)
-            if self.error is not None:
-                err = self.error
-                self.snapshot = (err.time, np.asarray(err.positions), len(self.sim.flips), None, err)
-            else:
-                self.snapshot = (self.sim.time, self.sim.positions, len(self.sim.flips), self.sim.event, None)
-        elapsed = time.perf_counter() - t_start
-        moved = self.sim.time - t_sim0
-        if elapsed > 1e-4 and moved > 0 and not self.done:
-            # down at once (a flip starts: smaller steps), up slowly: a frame rarely overruns its budget
-            measured = moved / elapsed
-            self.rate = max(measured if measured < self.rate else 0.7 * self.rate + 0.3 * measured, 1.0)
-        self.achieved = moved
-        return moved
+            elapsed = time.perf_counter() - c0
+            if elapsed > 1e-3 and self.sim.time > t0:
+                self.rate = 0.5 * self.rate + 0.5 * (self.sim.time - t0) / elapsed
+            keep = times > self.t[-1]
+            times, pos = times[keep], pos[keep]
+            zm = np.atleast_1d(distance_to_wall(pos, self.model.h)).astype(float) if len(times) else np.empty(0)
+            kappa = np.nan_to_num(np.atleast_1d(curvature(pos)).astype(float)) if len(times) else np.empty(0)
+            with self._lock:
+                self.t, self.pos = np.r_[self.t, times], np.concatenate([self.pos, pos])
+                self.zm, self.kappa = np.r_[self.zm, zm], np.r_[self.kappa, kappa]
+                self.flips = list(self.sim.flips)
+                if len(self.t) > HISTORY_LENGTH:
+                    thin = np.r_[np.arange(0, len(self.t) - 1, 2), len(self.t) - 1]
+                    self.t, self.pos, self.zm, self.kappa = (a[thin] for a in (self.t, self.pos, self.zm, self.kappa))
 
-    def take(self):
-        """New samples since the last call and the latest state: (times, positions, t, pos, n_flips, event, error)."""
-        with self.lock:
-            t = np.concatenate(self._pending_t) if self._pending_t else np.empty(0)
-            p = np.concatenate(self._pending_p) if self._pending_p else np.empty((0, self.model.N, 3))
-            self._pending_t, self._pending_p = [], []
-            return (t, p, *self.snapshot)
+    def history(self, t_from: float, t_to: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The samples with ``t_from < t ≤ t_to``: times, z_m, κ."""
+        with self._lock:
+            i, j = np.searchsorted(self.t, [t_from, t_to], side="right")
+            return self.t[i:j], self.zm[i:j], self.kappa[i:j]
 
-    def flips(self, n: int | None = None) -> list:
-        """The first ``n`` flips (all when None)."""
-        flips = self.sim.flips
-        return list(flips if n is None else flips[:n])
+    def state(self, t: float) -> tuple[float, np.ndarray, list]:
+        """The last sample at or before ``t``: its time, positions (N, 3), and the flips until then."""
+        with self._lock:
+            i = max(int(np.searchsorted(self.t, t, side="right")) - 1, 0)
+            ts = float(self.t[i])
+            return ts, self.pos[i], [f for f in self.flips if f.time <= ts]
+
+    def stop(self) -> None:
+        """End the worker thread (it finishes the chunk it computes)."""
+        with self._wake:
+            self._stopped = True
+            self._wake.notify()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=5.0)
 
     def dataset(self):
         """The trajectory so far (thinned when long) as fibersim's Dataset."""
         from fibersim.trajectory import to_dataset
 
-        with self.step_lock, self.lock:
-            ds = to_dataset(self.sim, self.hist_t.copy(), self.hist_p.copy(), error=self.error)
+        with self._lock:
+            t, pos = self.t.copy(), self.pos.copy()
+        ds = to_dataset(self.sim, t, pos, error=self.error)
         ds.attrs["app_note"] = f"recorded by the fibersim app: at most {HISTORY_LENGTH} samples, older ones thinned"
         return ds
 
     def netcdf_bytes(self) -> io.BytesIO:
         """The trajectory so far (`dataset`) as NetCDF bytes in fibersim's format (the app's download)."""
-        ds = self.dataset()
         fd, tmp = tempfile.mkstemp(suffix=".nc")
         os.close(fd)
         try:
-            fs.save(ds, tmp)
+            fs.save(self.dataset(), tmp)
             with open(tmp, "rb") as f:
                 return io.BytesIO(f.read())
         finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+            os.unlink(tmp)
+
+
+_runs: dict[tuple, Run] = {}
+_runs_lock = threading.Lock()
+
+
+def acquire(model: fs.FiberModel) -> Run:
+    """The run of ``model``: the one already running for someone else, else a new one (computed once)."""
+    key = model_key(model)
+    with _runs_lock:
+        run = _runs.get(key)
+        if run is None:
+            run = _runs[key] = Run(model)
+        run.watchers += 1
+        return run
+
+
+def release(run: Run | None, watcher: int) -> None:
+    """``watcher`` leaves ``run``; the last one out stops it."""
+    if run is None:
+        return
+    run.unwant(watcher)
+    with _runs_lock:
+        run.watchers -= 1
+        if run.watchers > 0:
+            return
+        if _runs.get(model_key(run.model)) is run:
+            del _runs[model_key(run.model)]
+    run.stop()
+
+
+def running() -> list[Run]:
+    """The runs now shared in this process."""
+    with _runs_lock:
+        return list(_runs.values())
