@@ -1,58 +1,38 @@
 """The live fiber explorer: a ``param.Parameterized`` whose parameters are the app's controls.
 
-``Explorer()`` is the whole app for one browser session or one notebook cell:
-
-* its parameters (``N``, ``A``, ``z0``, ``walls``, ``hydrodynamics``, ``tilt``,
-  ``speed``, ``preset``, ``side_by_side`` and the physical channel) are the
-  controls; changing one restarts the fiber at once;
-* a worker thread advances the fiber (`runner.Run`, one, or two when the walls
-  and no-walls systems run side by side) off the UI thread, one frame at a
-  time, each frame within a compute budget so that the frame rate holds for
-  any ``N`` (the readout shows the simulated speed actually reached);
-* a periodic callback on the UI thread (every ``FRAME_MS``) hands the new states
-  to the HoloViews streams — a ``Pipe`` for the shape, bounded ``Buffer`` s for
-  the traces — and asks the worker for the next frame. The other plots are
-  refreshed in turn, at most one per frame (each about 3 times a second, the
-  Γ diagram's live point twice a second): every refresh costs the server and,
-  more, the browser, which repaints the whole plot;
-* `close` (called when the browser session is destroyed) stops both.
-
-No physics lives here: everything is computed by ``fibersim``. This module holds the parameters, the
-restart and the readouts; the worker and the tick are `app.playback.Playback`, the drawing of a frame
-`app.drawing.Drawing` (both mixins of `Explorer`). The frame clock (period, compute budgets, the
-process-wide governor) is in `app.frames`, the layout in `app.layout`, the readout in `app.readout`, the
-streams' payloads in `app.payloads`, the document batching in `app.document`, the plots in `app.plots` and
-the simulation side (one `runner.Run` per fiber, its NetCDF export) in `app.runner`.
+``Explorer()`` is the whole explorer for one browser session or one notebook cell. Its model controls
+(``N``, ``A``, ``z0``, ``tilt``, ``walls``, ``hydrodynamics``) are `fibersim.FiberModel`'s declarations;
+changing one restarts the fiber. Each fiber is a shared `app.runner.Run`, computed in a thread of its
+own; while playing, a periodic callback (``pn.state.add_periodic_callback``) moves the shown time on by
+``speed`` × the time since the last frame — never past what is computed — and sends the frame under
+``pn.io.hold()``: the beads at that time and the trace samples since the last frame (`app.plots.Figures`).
+Going back (Reset with the same parameters, a second viewer of the same fiber) replays what is computed.
+No physics lives here: everything is computed by ``fibersim``.
 """
 
 from __future__ import annotations
 
+import html
 import io
-import threading
+import math
 import time
 from collections import deque
 
-import holoviews as hv
 import numpy as np
 import panel as pn
 import param
 
 import fibersim as fs
 from fibersim import levels
-from fibersim.model import model_parameter
+from fibersim.model import allowed_range, model_parameter
 from fibersim.units import BEAD_RADIUS, PhysicalScale
 
-from . import document, layout, readout, tables
-from .drawing import FLIP_JOBS, Drawing
-from .frames import DEBUG, FRAME_MS, LIVE
-from .payloads import TRACE_LENGTH, fiber_payload, flip_payload, trace_buffer
-from .playback import Playback
+from . import layout, readout, runner, tables
+from .plots import TRACE_LENGTH, Figures
 from .presets import CUSTOM, PRESET_KEYS, PRESETS
 from .runner import Run, warm_up
 
-hv.extension("bokeh", logo=False)
-
-__all__ = ["MODEL_KEYS", "TRACE_LENGTH", "URL_PARAMETERS", "Explorer", "warm_up"]
+__all__ = ["MODEL_KEYS", "TRACE_LENGTH", "URL_PARAMETERS", "Explorer", "url_values", "warm_up"]
 
 #: the controls that restart the fiber
 MODEL_KEYS = ("N", "A", "z0", "walls", "hydrodynamics", "tilt", "side_by_side")
@@ -60,9 +40,13 @@ MODEL_KEYS = ("N", "A", "z0", "walls", "hydrodynamics", "tilt", "side_by_side")
 _H = fs.FiberModel.param["h"].default
 #: the parameters carried in the served app's URL
 URL_PARAMETERS = ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "side_by_side", "speed")
+#: frame period while playing (ms)
+FRAME_MS = 40
+#: how far ahead of the shown time a run is computed while playing (s of play)
+LEAD_S = 2.0
 
 
-class Explorer(Playback, Drawing, pn.viewable.Viewer):
+class Explorer(pn.viewable.Viewer):
     """Live explorer of a flexible fiber in Poiseuille flow: shape, migration, modes, walls vs no walls."""
 
     preset = param.Selector(default=CUSTOM, objects=list(PRESETS), doc="one of the paper's cases")
@@ -88,66 +72,31 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
         super().__init__(**params)
         self.h = float(fs.FiberModel().h)
         self.planes = tables.load()
+        self.figures = Figures(self.h, self.planes)
         self._runs: list[Run | None] = [None, None]
         self._errors = ["", ""]
+        self._shown = [0.0, 0.0]  # simulated time shown, per slot
+        self._flips_shown = [0, 0]
         self._closed = False
         self._applying_preset = False
-        self._step_frames = 0
-        self._frame = 0
-        self._go = threading.Event()
-        self._idle = threading.Event()
-        self._idle.set()
-        self._stop = threading.Event()
-        self._worker: threading.Thread | None = None
         self._callback = None
         self._view = None
-        self._doc = None  # the Bokeh Document showing the explorer, once there is one
-        self._batch = document.FrameBatch()
-        self._last_draw = None
-        self._last_tick = None
-        self._was_ready = True
-        self._budget_scale = 1.0  # of the compute budget, lowered while the computing delays the ticks
-        self._compute_end = 0.0
-        self._last_frame = 0.0  # when this session last drew a frame (perf_counter)
-        self._skips = {"backlog": 0, "shared": 0, "computing": 0}  # ticks without a frame, and why
-        self._transient_faults: deque = deque(maxlen=20)  # interpreter-level faults a frame retried past
-        LIVE.add(self)
-        #: recent frames: compute (worker) and draw (UI) seconds, and the interval between drawn frames
-        self.stats = {k: deque(maxlen=400) for k in ("compute", "draw", "tick", "interval")}
+        self._step_until = 0.0
+        self._last_tick: float | None = None
         self.frames_drawn = 0
-        # streams, per slot (0: the chosen system, 1: its twin when side by side)
-        pipe = hv.streams.Pipe
-        self._shape = [pipe(data=self._fiber_data(None, s)) for s in range(2)]  # every frame
-        self._where = [pipe(data=self._fiber_data(None, s)) for s in range(2)]  # the channel view
-        self._live = [pipe(data=self._fiber_data(None, s)) for s in range(2)]  # the Γ diagram's star
-        self._zm = [trace_buffer("z_m") for _ in range(2)]
-        self._kappa = [trace_buffer("kappa") for _ in range(2)]
-        self._flips_zm = [pipe(data=self._flip_data(None, [])) for _ in range(2)]
-        self._flips_tau = [pipe(data=self._flip_data(None, [])) for _ in range(2)]
-        self._flips_trail = [pipe(data=self._flip_data(None, [])) for _ in range(2)]
-        self._model_pipe = pipe(data=self._model_data())
-        self._pending = [self._empty_pending() for _ in range(2)]
-        self._latest: list[dict] = [self._fiber_data(None, s) for s in range(2)]
-        self._stale: list[set[str]] = [set(), set()]  # trace buffers still holding the previous fiber
-        self._twin_used = False
-        self._jobs_after = 0.0  # no secondary refreshes before this time (perf_counter)
-        self._flip_payload: list[dict | None] = [None, None]
-        self._dirty: set[tuple[str, int]] = set()
-        self._job_last: dict[tuple[str, int], float] = {}
+        #: recent frames: drawing seconds, wall seconds between frames, simulated time shown per frame
+        self.stats = {k: deque(maxlen=200) for k in ("draw", "interval", "advanced")}
         self._alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
+        self._url_alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
         self._readout = pn.pane.HTML("", sizing_mode="stretch_width")
         self._explain = pn.pane.Markdown(PRESETS[self.preset][1], sizing_mode="stretch_width")
         self.param.watch(self._on_model_change, list(MODEL_KEYS))
         self.param.watch(self._on_preset, ["preset"])
         self.param.watch(lambda e: self._update_readout(), ["channel_um", "vmax_mm_s", "playing"])
         if self.preset != CUSTOM:
-            self._on_preset(None)
+            self._on_preset()
         else:
             self.restart()
-
-    @staticmethod
-    def _empty_pending() -> dict:
-        return {"z_m": [], "kappa": []}
 
     # ------------------------------------------------------------------ model and runs
     def slot_walls(self, slot: int) -> bool:
@@ -156,76 +105,46 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
 
     @property
     def runs(self) -> list[Run]:
-        """The fibers now simulated: the chosen system first, then its twin when side by side."""
+        """The fibers now shown: the chosen system first, then its twin when side by side."""
         return [r for r in self._runs if r is not None]
 
     @property
     def time(self) -> float:
-        """Simulated time of the chosen system's fiber, as last computed (0 when there is none)."""
-        run = self._runs[0]
-        return float(run.snapshot[0]) if run is not None else 0.0
+        """Simulated time shown of the chosen system's fiber (0 when there is none)."""
+        return self._shown[0] if self._runs[0] is not None else 0.0
 
     @property
     def message(self) -> str:
-        """The alert now shown ('' when none)."""
-        return self._alert.object if self._alert.visible else ""
+        """The alerts now shown ('' when none)."""
+        return "\n\n".join(a.object for a in (self._url_alert, self._alert) if a.visible)
 
     def restart(self) -> None:
         """Start the fiber(s) again, straight, from the current parameters; bad input becomes an alert."""
-        t0 = time.time()
-        with self._batched(skip_recompute=True):  # no new Bokeh models: data and text only
-            self._restart()
-        if self._view is not None and self._twin.visible != self.side_by_side:
-            self._twin.visible = self.side_by_side  # Panel may render the twin's models now: the normal path
-            self._twin_download.visible = self.side_by_side
-        if DEBUG:
-            print(f"fibersim app: restart at {t0:.3f} took {time.time() - t0:.3f} s", flush=True)
-
-    def _restart(self) -> None:
+        old = self._runs
         runs: list[Run | None] = [None, None]
         errors = ["", ""]
-        for slot in range(2 if self.side_by_side else 1):
-            walls = self.slot_walls(slot)
-            try:
-                runs[slot] = Run(fs.FiberModel(**{**self._model_params(), "walls": walls}))
-            except (fs.ParameterError, ValueError) as exc:
-                errors[slot] = f"**Cannot start the fiber ({'walls' if walls else 'no walls'}).** {exc}"
+        if not self._closed:
+            for slot in range(2 if self.side_by_side else 1):
+                walls = self.slot_walls(slot)
+                try:
+                    runs[slot] = runner.acquire(fs.FiberModel(**{**self._model_params(), "walls": walls}))
+                except (fs.ParameterError, ValueError) as exc:
+                    errors[slot] = f"**Cannot start the fiber ({'walls' if walls else 'no walls'}).** {exc}"
         self._runs, self._errors = runs, errors
-        self._step_frames = 0
-        self._dirty.clear()
-        for slot, run in enumerate(runs):
-            self._pending[slot] = self._empty_pending()
-            if run is None and slot == 1 and not self._twin_used:
-                continue  # the twin was not running and still is not: nothing to redraw
-            self._twin_used = self._twin_used or (slot == 1)
-            # the shape now (the first new frame); the other plots follow, one per frame
-            data = self._fiber_data(run, slot)
-            if self._ready():
-                self._shape[slot].send(data)
-            else:
-                self._dirty.add(("shape", slot))
-            self._latest[slot], self._flip_payload[slot] = data, self._flip_data(run, [])
-            # redraw only what shows something of the previous fiber
-            buffers = (("z_m", self._zm[slot]), ("kappa", self._kappa[slot]))
-            self._stale[slot] = {name for name, b in buffers if len(b.data["t"])}
-            self._dirty.update((name, slot) for name in self._stale[slot] | {"where", "live"})
-            for name in FLIP_JOBS:
-                if len(getattr(self, "_" + name)[slot].data["t_f"]):
-                    self._dirty.add((name, slot))
-            if run is not None:
-                run.drawn_time, run.drawn_flips = run.snapshot[0], 0
-                run.take()
-            if slot == 1 and run is None:
-                self._twin_used = False
-        self._model_pipe.send(self._model_data())
-        self._update_alert()
-        if self.playing and not self.runs:
-            self.playing = False
-        self._update_readout()
-        self._jobs_after = time.perf_counter() + 0.15
-        if self._callback is None:  # nobody ticks (a script, a test): draw the rest now
-            for job in sorted(self._dirty):
-                self._run_job(job)
+        for run in old:
+            runner.release(run, id(self))
+        self._shown, self._flips_shown = [0.0, 0.0], [0, 0]
+        with pn.io.hold():
+            self.figures.set_model(self.N, self.A, self.walls, self.side_by_side, self.hydrodynamics)
+            for slot, run in enumerate(runs):
+                self.figures.clear(slot)
+                self.figures.show_beads(slot, None if run is None else run.state(0.0)[1])
+            if self._view is not None:
+                self._twin.visible = self._twin_download.visible = self.side_by_side
+            self._update_alert()
+            if self.playing and not self.runs:
+                self.playing = False
+            self._update_readout()
 
     def _model_params(self) -> dict:
         return dict(N=self.N, A=self.A, z0=self.z0, walls=self.walls, hydrodynamics=self.hydrodynamics, tilt=self.tilt)
@@ -263,21 +182,112 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
         self._alert.alert_type = "warning" if all("wall contact" in m for m in msgs) else "danger"
         self._alert.visible = bool(msgs)
 
-    # -- stream payloads (`app.payloads`); the DynamicMaps in plots.py turn them into elements
-    def _fiber_data(self, run: Run | None, slot: int, pos=None) -> dict:
-        return fiber_payload(run, self.slot_walls(slot), self.h, pos)
+    def apply_url(self, args: dict) -> list[str]:
+        """Set the parameters from URL arguments (``pn.state.session_args``); show and return what was refused."""
+        values, problems = url_values(args, self)
+        if values:
+            self.param.update(**values)
+        self._url_alert.object = "\n\n".join(problems)
+        self._url_alert.visible = bool(problems)
+        return problems
 
-    def _flip_data(self, run: Run | None, flips: list) -> dict:
-        return flip_payload(run, flips, self.A)
+    # ------------------------------------------------------------------ playing
+    def start(self) -> None:
+        """Play: the shown time moves on at ``speed`` while the runs compute ahead of it."""
+        self.playing = any(not (r.done and self._shown[s] >= r.time) for s, r in enumerate(self._runs) if r)
+        if self.playing:
+            self._start_callback()
 
-    def _model_data(self) -> dict:
-        return {
-            "N": self.N,
-            "A": self.A,
-            "walls": self.walls,
-            "side_by_side": self.side_by_side,
-            "hydrodynamics": self.hydrodynamics,
-        }
+    def stop(self) -> None:
+        """Pause."""
+        self.playing = False
+        self._step_until = 0.0
+        for run in self.runs:
+            run.unwant(id(self))
+
+    def request_step(self) -> None:
+        """Play one second, then pause."""
+        if self.runs:
+            self._step_until = time.perf_counter() + 1.0
+            self._start_callback()
+
+    def _wanted(self) -> bool:
+        return self.playing or time.perf_counter() < self._step_until
+
+    def _start_callback(self) -> None:
+        if self._callback is not None or self._closed:
+            return
+        self._last_tick = None
+        try:
+            self._callback = pn.state.add_periodic_callback(self.tick, period=FRAME_MS)
+        except Exception:  # no event loop (a plain script): call tick() yourself
+            self._callback = None
+
+    def _stop_callback(self) -> None:
+        if self._callback is not None:
+            self._callback.stop()
+            self._callback = None
+
+    def tick(self) -> bool:
+        """One frame: move the shown time on, send what changed; return whether a fiber moved."""
+        now = time.perf_counter()
+        wall = min(now - self._last_tick, 0.25) if self._last_tick is not None else FRAME_MS / 1000.0
+        self._last_tick = now
+        if self._closed or not self._wanted():
+            for run in self.runs:
+                run.unwant(id(self))
+            self._stop_callback()
+            if self.playing:
+                self.playing = False
+            return False
+        moved = False
+        with pn.io.hold():
+            for slot, run in enumerate(self._runs):
+                if run is None:
+                    continue
+                shown = self._shown[slot]
+                run.want(id(self), shown + self.speed * LEAD_S, self.speed)
+                target = min(shown + self.speed * wall, run.time)
+                if target > shown:
+                    moved = True
+                    self._draw(slot, run, target)
+                    if slot == 0:
+                        self.stats["advanced"].append(target - shown)
+                if run.done and target >= run.time and not self._errors[slot]:
+                    self._errors[slot] = readout.event_message(run, run.sim.event, run.error)
+                    self._update_alert()
+            if moved:
+                self.frames_drawn += 1
+                self.stats["draw"].append(time.perf_counter() - now)
+                self.stats["interval"].append(wall)
+            if self.frames_drawn % 6 == 0 or not moved:
+                self._update_readout()
+        if all(r.done and self._shown[s] >= r.time for s, r in enumerate(self._runs) if r is not None):
+            self.playing = False
+        return moved
+
+    def _draw(self, slot: int, run: Run, target: float) -> None:
+        """Send the frame of ``slot`` at simulated time ``target``: beads, new trace samples, new flips."""
+        fig = self.figures
+        t, zm, kappa = run.history(self._shown[slot], target)
+        self._shown[slot] = target
+        if len(t):
+            fig.trace[slot].stream({"t": t, "z_m": zm, "kappa": kappa}, rollover=TRACE_LENGTH)
+        ts, pos, flips = run.state(target)
+        fig.show_beads(slot, pos)
+        if len(flips) > self._flips_shown[slot]:
+            new = flips[self._flips_shown[slot] :]
+            before = flips[self._flips_shown[slot] - 1].time if self._flips_shown[slot] else math.nan
+            t_f = np.array([f.time for f in new])
+            z_f = np.array([f.z_f for f in new])
+            inv_tau = 1.0 / np.diff(np.r_[before, t_f])
+            fig.flips[slot].stream(
+                {"t": t_f, "z_f": z_f, "z_tau": z_f, "inv_tau": inv_tau, "A": [run.model.A] * len(new)}
+            )
+            self._flips_shown[slot] = len(flips)
+        if self.frames_drawn % 6 == 0:
+            z_m = float(zm[-1]) if len(zm) else float(run.history(-math.inf, target)[1][-1])
+            fig.star[slot].data = {"A": [run.model.A], "z": [min(max(z_m, 0.0), self.h / 2)]}
 
     # ------------------------------------------------------------------ readouts
     def mode_estimate(self, gamma: float | None, walls: bool) -> str:
@@ -289,20 +299,26 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
             channel_width_m=self.channel_um * 1e-6, max_speed_m_s=self.vmax_mm_s * 1e-3, h_reduced=self.h
         )
 
+    @property
+    def fps(self) -> float | None:
+        """Frames drawn per second while playing (the recent frames), None before there are any."""
+        iv = list(self.stats["interval"])[-40:]
+        return len(iv) / float(np.sum(iv)) if iv else None
+
+    @property
+    def simulated_speed(self) -> float | None:
+        """Simulated time shown per second of play (the recent frames), None before there are any."""
+        iv, adv = list(self.stats["interval"])[-40:], list(self.stats["advanced"])[-40:]
+        return float(np.sum(adv)) / float(np.sum(iv)) if iv and adv else None
+
     def readout_values(self, slot: int = 0) -> dict:
-        """The readout quantities of one fiber, reduced and physical (`readout.readout_values`); {} without it."""
+        """The readout quantities of one fiber at the time shown, reduced and physical; {} without it."""
         run = self._runs[slot]
         if run is None:
             return {}
-        speed = run.achieved * (self.fps or 1000.0 / FRAME_MS) if self.playing else None
+        speed = self.simulated_speed if self.playing else None
         thresholds = (self.planes.gamma0, self.planes.gamma1)
-        return readout.readout_values(run, self.h, self._scale(), thresholds, len(self._shape[slot].data["x"]), speed)
-
-    @property
-    def fps(self) -> float | None:
-        """Frames drawn per second while playing (from the recent intervals), None before there are any."""
-        iv = list(self.stats["interval"])[-40:]
-        return 1.0 / float(np.mean(iv)) if iv else None
+        return readout.readout_values(run, run.state(self._shown[slot]), self.h, self._scale(), thresholds, speed)
 
     def _update_readout(self) -> None:
         cols = [self.readout_values(s) for s in range(2) if self._runs[s] is not None]
@@ -312,7 +328,7 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
 
     # ------------------------------------------------------------------ export
     def netcdf_bytes(self, slot: int = 0) -> io.BytesIO:
-        """The trajectory of one fiber so far, as NetCDF bytes in fibersim's format (`runner.Run.netcdf_bytes`)."""
+        """The trajectory of one fiber computed so far, as NetCDF bytes in fibersim's format."""
         run = self._runs[slot]
         if run is None:
             raise ValueError("no fiber to export: fix the input first")
@@ -323,25 +339,87 @@ class Explorer(Playback, Drawing, pn.viewable.Viewer):
         sysname = "walls" if self.slot_walls(slot) else "nowalls"
         return f"fiber_N{self.N}_A{self.A:g}_z0{self.z0:g}_{self.hydrodynamics}_{sysname}.nc"
 
-    # ------------------------------------------------------------------ layout
-    def controls(self) -> pn.Column:
-        """The control column."""
-        column, self._download, self._twin_download = layout.control_column(self, MODEL_KEYS)
-        return column
-
+    # ------------------------------------------------------------------ layout and lifetime
     def panel(self) -> pn.viewable.Viewable:
         """The whole explorer, controls beside the plots: served by app/app.py, displayed in Jupyter."""
-        if self._view is not None:
-            return self._view
-        info = pn.Column(self._alert, self._explain, self._readout, min_width=380, sizing_mode="stretch_width")
-        main, self._twin = layout.plots_view(self, info)
-        self._view = pn.Row(self.controls(), main, sizing_mode="stretch_width")
-        doc = pn.state.curdoc
-        if doc is not None and doc.session_context is not None:
-            self._doc = doc
-            pn.state.on_session_destroyed(lambda ctx: self.close())
-        self._start_callback()
+        if self._view is None:
+            controls, self._download, self._twin_download = layout.control_column(self, MODEL_KEYS)
+            info = pn.Column(self._url_alert, self._alert, self._explain, self._readout, min_width=360, max_width=520)
+            main, self._twin = layout.plots_view(self, info)
+            self._view = pn.Row(controls, main, sizing_mode="stretch_width")
+            self._twin.visible = self._twin_download.visible = self.side_by_side
+            if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
+                pn.state.on_session_destroyed(lambda ctx: self.close())
         return self._view
 
     def __panel__(self):
         return self.panel()
+
+    @property
+    def active(self) -> bool:
+        """True while the periodic callback runs or a run this explorer watches still computes for it."""
+        return self._callback is not None or any(r.alive and r.watchers for r in self.runs)
+
+    def close(self) -> None:
+        """Stop playing and leave the runs (the last watcher out stops a run's thread): the session closed."""
+        self._closed = True
+        self.playing = False
+        self._stop_callback()
+        for run in self._runs:
+            runner.release(run, id(self))
+        self._runs = [None, None]
+
+
+def url_values(args: dict, ex: param.Parameterized | None = None) -> tuple[dict, list[str]]:
+    """Parse URL arguments (name → [bytes]) of `URL_PARAMETERS`: the values to set, and a message per refusal.
+
+    Numbers must be finite and within the control's range (its softbounds, else its bounds); booleans are
+    true/false (or 1/0, yes/no); the level is one of the live levels. Every message names the parameter,
+    quotes the value (escaped) and gives the allowed range.
+    """
+    params = (ex or Explorer).param
+    values, problems = {}, []
+    for name in URL_PARAMETERS:
+        if name not in args:
+            continue
+        raw = args[name][-1] if isinstance(args[name], list) else args[name]
+        text = raw.decode(errors="replace") if isinstance(raw, bytes) else str(raw)
+        p = params[name]
+        shown = html.escape(text[:40] + ("…" if len(text) > 40 else ""))
+        default = getattr(ex, name) if ex is not None else p.default
+        try:
+            values[name] = _parse(p, name, text)
+        except ValueError as exc:
+            problems.append(f"**URL parameter `{name}`:** “{shown}” {exc}; kept {default!r}.")
+    return values, problems
+
+
+def _parse(p: param.Parameter, name: str, text: str):
+    """The value of URL text for parameter ``p``, or ValueError saying why not and what is allowed."""
+    t = text.strip()
+    if isinstance(p, param.Boolean):
+        if t.lower() in ("true", "1", "yes", "on"):
+            return True
+        if t.lower() in ("false", "0", "no", "off"):
+            return False
+        raise ValueError("is not true or false")
+    if isinstance(p, param.Selector):
+        if t in p.objects:
+            return t
+        raise ValueError("is not " + allowed_range(p, name))
+    lo, hi = p.get_soft_bounds()
+    kind = "an integer" if isinstance(p, param.Integer) else "a number"
+    allowed = f"allowed: {kind} from {lo:g} to {hi:g}"
+    try:
+        v = float(t)
+    except ValueError:
+        raise ValueError(f"is not a number; {allowed}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"is not finite; {allowed}")
+    if isinstance(p, param.Integer):
+        if v != int(v):
+            raise ValueError(f"is not an integer; {allowed}")
+        v = int(v)
+    if not lo <= v <= hi:
+        raise ValueError(f"is out of range; {allowed}")
+    return v

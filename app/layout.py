@@ -11,10 +11,6 @@ import panel as pn
 import param
 from bokeh.models import CustomJSTickFormatter
 
-from . import plots
-
-COLOURS = plots.SLOT_COLOURS
-
 
 def log_slider(
     obj: param.Parameterized, name: str, label: str, lo: float, hi: float, digits: int
@@ -49,7 +45,7 @@ def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, 
                ("step", "primary", ex.request_step), ("reset", "default", ex.restart))  # fmt: skip
     buttons = []
     for key, kind, fn in actions:
-        button = w.Button(label=ex.param[key].label, color=kind, width=66, css_classes=[f"fs-{key}"])
+        button = w.Button(label=ex.param[key].label, color=kind, width=64, margin=(5, 4), css_classes=[f"fs-{key}"])
         button.on_click(lambda event, fn=fn: fn())
         buttons.append(button)
     download = w.FileDownload(
@@ -93,24 +89,14 @@ def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, 
     return column, download, twin_download
 
 
-def plots_view(ex, info: pn.Column) -> tuple[pn.Column, pn.Row]:
-    """The plots of explorer ``ex`` around its ``info`` column (alert, explanation, readout), and the twin's row."""
-    hvpane = partial(pn.pane.HoloViews, linked_axes=False)
-    fibers = []
-    for s in range(2):
-        title = "fiber shape (to scale)" if s == 0 else "its twin, other system"
-        fibers.append(
-            pn.Row(
-                hvpane(plots.shape_plot(ex._shape[s], ex.h, title, COLOURS[s])),
-                hvpane(plots.channel_plot(ex._where[s], ex.h, "in the channel", COLOURS[s])),
-            )
-        )
-    twin = fibers[1]
-    twin.visible = ex.side_by_side
-    zm = hvpane(plots.zm_plot(ex._model_pipe, ex._zm, ex._flips_zm, ex.planes))
-    kappa = hvpane(plots.kappa_plot(ex._kappa))
-    tau = hvpane(plots.tau_plot(ex._model_pipe, ex._flips_tau, ex.h))
-    phase = hvpane(plots.phase_plot(ex._model_pipe, ex._flips_trail, ex._live, ex.planes, ex.h, ex._new_models))
+def plots_view(ex, info: pn.Column) -> tuple[pn.FlexBox, pn.Row]:
+    """The plots of explorer ``ex`` around its ``info`` column (alerts, explanation, readout), and the twin's row.
+
+    A wrapping box: the plots flow onto more rows where the page (or a notebook's cell) is narrower.
+    """
+    f = ex.figures
+    bokeh = partial(pn.pane.Bokeh, margin=2)
+    fibers = [pn.Row(bokeh(f.shape[s]), bokeh(f.channel[s])) for s in range(2)]
     planes = ex.planes
     note = pn.pane.Markdown(
         "Γ diagram: modes 1, 2, 3 (blue, green, orange) between the lines `z = h/2 − Γ·A` with "
@@ -119,14 +105,13 @@ def plots_view(ex, info: pn.Column) -> tuple[pn.Column, pn.Row]:
         "with / without walls (hollow: unstable), ▼ leaves the channel. "
         f"{planes.message[:1].upper()}{planes.message[1:]}.",
         styles={"font-size": "0.85em"},
-        width=430,
+        width=400,
     )
-    main = pn.Column(
-        pn.Row(fibers[0], twin, info),
-        pn.Row(pn.Column(zm, kappa), pn.Column(phase, note), pn.Column(tau)),
-        sizing_mode="stretch_width",
-    )
-    return main, twin
+    main = pn.FlexBox(
+        fibers[0], fibers[1], info, pn.Column(bokeh(f.zm), bokeh(f.kappa)), pn.Column(bokeh(f.phase), note),
+        bokeh(f.tau), sizing_mode="stretch_width",
+    )  # fmt: skip
+    return main, fibers[1]
 
 
 #: client side: draw every Bokeh canvas of the page into one PNG, where it is on the screen, and download it

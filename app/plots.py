@@ -1,23 +1,17 @@
-"""The explorer's plots: HoloViews DynamicMaps on the session's streams.
+"""The explorer's plots: Bokeh figures drawn once, fed by `ColumnDataSource` s.
 
-A HoloViews refresh costs a few milliseconds *per layer* of an overlay, so the
-live plots are kept to one layer per stream and per fiber, and their options
-live on prototype elements that the callbacks `clone` (a clone keeps its
-options, so nothing is re-styled per frame). What does not move with the fiber
-— walls, the flow profile, the known planes, the mode regions of the Γ diagram,
-Jeffery's line — is drawn once per model by Bokeh hooks, which read the
-session's ``model`` stream.
+Each frame only changes data: the beads (one small source per fiber, shared by its shape and channel
+views) and the new trace samples (``stream`` with ``rollover``). What does not move with the fiber — walls,
+the flow profile, the mode regions of the Γ diagram, the paper's points — is drawn once; what depends on
+N, the walls or the level (the known planes, the shipped z_c(A) curves, Jeffery's line) is a source whose
+data `Figures.set_model` replaces when they change.
 """
 
 from __future__ import annotations
 
-import inspect
-import weakref
-from functools import partial
-
-import holoviews as hv
 import numpy as np
-from bokeh.models import BoxAnnotation, ColumnDataSource, Span
+from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d, Span
+from bokeh.plotting import figure
 
 from fibersim.observables import jeffery_frequency, poiseuille_shear_rate
 from fibersim.reference import paper_points_n10
@@ -29,213 +23,42 @@ SLOT_COLOURS = ("#1f77b4", "#e66100")
 #: the shipped z_c(A) curves of the Γ diagram: (colour, dash, marker) for walls / no walls
 TABLE_STYLE = {True: ("#222222", "solid", "circle"), False: ("#777777", "dashed", "triangle")}
 MODE_COLOURS = ("#cfe2f3", "#d9ead3", "#fce5cd")
-#: options of every plot: a toolbar with the PNG save tool, and the 2D canvas rather than WebGL (which a
-#: browser without a GPU emulates in software, at several times the cost per frame)
-TOOLBAR = dict(
-    toolbar="above",
-    default_tools=["save", "pan", "wheel_zoom", "box_zoom", "reset"],
-    backend_opts={"plot.output_backend": "canvas"},
-)
+#: samples kept in each trace source (the oldest roll over)
+TRACE_LENGTH = 4000
+#: the figures' tools; the 2D canvas, not WebGL (emulated in software in a browser without a GPU)
+TOOLS = dict(tools="save,pan,wheel_zoom,box_zoom,reset", toolbar_location="above", output_backend="canvas")
 
 
-def _empty(proto):
-    return proto.clone(([], []))
+def _fig(title: str, width: int, height: int, **kw) -> figure:
+    """A figure whose plotting area is ``width`` × ``height`` pixels."""
+    return figure(title=title, frame_width=width, frame_height=height, sizing_mode=None, **TOOLS, **kw)
 
 
-# ---------------------------------------------------------------------- hooks (static decorations)
-# A hook lives in HoloViews' process-wide option store (Store.custom_options) as long as its element, and the
-# element as long as the session's plots: a hook holding the session's Pipe (or the explorer) strongly would
-# keep every closed session alive. Hooks therefore hold their pipe and callback weakly.
-def _weak_data(pipe: hv.streams.Pipe):
-    """A function giving ``pipe.data``, or None once the pipe (its session) is gone."""
-    ref = weakref.ref(pipe)
-
-    def data():
-        p = ref()
-        return None if p is None else p.data
-
-    return data
+def _walls(fig: figure, h: float) -> list:
+    """Grey bands for the walls and dashed lines for the planes v0 = 0 (shown without walls)."""
+    marks = [
+        BoxAnnotation(top=0.0, fill_color="grey", fill_alpha=0.35, line_alpha=0, level="underlay"),
+        BoxAnnotation(bottom=h, fill_color="grey", fill_alpha=0.35, line_alpha=0, level="underlay"),
+        Span(location=0.0, dimension="width", line_color="grey", line_dash="dashed", visible=False),
+        Span(location=h, dimension="width", line_color="grey", line_dash="dashed", visible=False),
+    ]
+    for m in marks:
+        fig.add_layout(m)
+    return marks
 
 
-def walls_hook(pipe: hv.streams.Pipe, h: float):
-    """Walls as grey bands, or without walls the v0 = 0 planes as dashed lines; follows ``pipe.data['walls']``."""
-    pipe_data = _weak_data(pipe)
-
-    def hook(plot, element):
-        data = pipe_data()
-        if data is None:
-            return
-        marks = plot.handles.get("fs_walls")
-        if marks is None:
-            marks = [
-                BoxAnnotation(top=0.0, fill_color="grey", fill_alpha=0.35, line_alpha=0, level="underlay"),
-                BoxAnnotation(bottom=h, fill_color="grey", fill_alpha=0.35, line_alpha=0, level="underlay"),
-                Span(location=0.0, dimension="width", line_color="grey", line_dash="dashed"),
-                Span(location=h, dimension="width", line_color="grey", line_dash="dashed"),
-            ]
-            for m in marks:
-                plot.state.add_layout(m)
-            plot.handles["fs_walls"] = marks
-        walls = bool(data.get("walls"))
-        for m, on in zip(marks, (walls, walls, not walls, not walls), strict=True):
-            if m.visible != on:
-                m.visible = on
-
-    return hook
-
-
-def profile_hook(h: float):
-    """The flow profile v0(z) with a few arrows, drawn once at the left of the channel."""
-
-    def hook(plot, element):
-        if "fs_profile" in plot.handles:
-            return
-        x0, scale = -0.5 * h, 0.4 * h
-        zp = np.linspace(0, h, 60)
-        fig = plot.state
-        r1 = fig.line(x0 + scale * 4 * zp * (h - zp) / h**2, zp, line_color="#aaaaaa")
-        zs = np.linspace(0, h, 11)[1:-1]
-        r2 = fig.segment(np.full_like(zs, x0), zs, x0 + scale * 4 * zs * (h - zs) / h**2, zs, line_color="#aaaaaa")
-        for r in (r1, r2):
-            r.level = "underlay"
-        plot.handles["fs_profile"] = (r1, r2)
-
-    return hook
-
-
-def zc_hook(model: hv.streams.Pipe, planes: tables.Planes):
-    """The known z_c for the current parameters as horizontal lines: dashed (shipped table), dotted (paper)."""
-    model_data = _weak_data(model)
-
-    def hook(plot, element):
-        data = model_data()
-        if data is None:
-            return
-        spans = plot.handles.get("fs_zc")
-        if spans is None:
-            spans = [Span(dimension="width", line_width=1.5, visible=False) for _ in range(6)]
-            for s in spans:
-                plot.state.add_layout(s)
-            plot.handles["fs_zc"] = spans
-        lines = known_planes(data, planes)
-        for i, s in enumerate(spans):
-            if i < len(lines):
-                z, colour, dash = lines[i]
-                if (s.location, s.line_color, s.line_dash, s.visible) != (z, colour, dash, True):
-                    s.update(location=z, line_color=colour, line_dash=dash, visible=True)
-            elif s.visible:
-                s.visible = False
-
-    return hook
-
-
-def known_planes(data: dict, planes: tables.Planes) -> list[tuple[float, str, str]]:
-    """(z_c, colour, dash) of the known planes for the model in ``data`` and the systems shown."""
-    out = []
-    for walls in (True, False):
-        if data["walls"] == walls or data["side_by_side"]:
-            colour = SLOT_COLOURS[0 if data["walls"] == walls else 1]
-            for z, _ in planes.z_c(data["N"], data["A"], walls, data["hydrodynamics"]):
-                out.append((z, colour, "dashed"))
-            if walls:
-                out += [(z, "black", "dotted") for z, _ in tables.paper_z_c(data["N"], data["A"], True)]
-    return out
-
-
-def jeffery_hook(model: hv.streams.Pipe, h: float):
-    """Jeffery's 1/τ(z_f) for a spheroid of aspect ratio N, updated when N changes."""
-    model_data = _weak_data(model)
-
-    def hook(plot, element):
-        data = model_data()
-        if data is None:
-            return
-        z = np.linspace(0.5, h / 2 - 0.5, 80)
-        f = jeffery_frequency(poiseuille_shear_rate(z, h), data["N"])
-        src = plot.handles.get("fs_jeffery")
-        if src is None:
-            src = ColumnDataSource({"x": z, "y": f})
-            plot.state.line(
-                "x", "y", source=src, line_color="black", line_dash="dashed", legend_label="Jeffery, r_e = N"
-            )
-            plot.state.legend.location = "top_right"
-            plot.state.legend.background_fill_alpha = 0.6
-            plot.handles["fs_jeffery"] = src
-            plot.handles["fs_jeffery_N"] = data["N"]
-        elif plot.handles["fs_jeffery_N"] != data["N"]:
-            src.data = {"x": z, "y": f}
-            plot.handles["fs_jeffery_N"] = data["N"]
-
-    return hook
-
-
-def phase_hook(model: hv.streams.Pipe, planes: tables.Planes, h: float, on_new_models=None):
-    """The Γ diagram's background: mode regions and boundaries, the paper's points, the shipped z_c(A) curves.
-
-    The shipped curves are replaced when ``N`` or the level changes; ``on_new_models()`` is then called
-    (the document must recompute its model graph; a bound method is held weakly).
-    """
-    model_data = _weak_data(model)
-    callback_ref = weakref.WeakMethod(on_new_models) if inspect.ismethod(on_new_models) else lambda: on_new_models
-
-    def hook(plot, element):
-        data = model_data()
-        if data is None:
-            return
-        key = (data["N"], data["hydrodynamics"])
-        fig = plot.state
-        if "fs_phase_static" not in plot.handles:
-            h2 = h / 2
-            a = np.geomspace(0.01, 5.0, 120)
-            c0 = np.clip(h2 - planes.gamma0 * a, 0, h2)
-            c1 = np.clip(h2 - planes.gamma1 * a, 0, h2)
-            rs = []
-            bands = [(c0, np.full_like(a, h2)), (c1, c0), (np.zeros_like(a), c1)]
-            for (lo, hi), colour in zip(bands, MODE_COLOURS, strict=True):
-                rs.append(fig.varea(x=a, y1=lo, y2=hi, fill_color=colour, fill_alpha=0.9))
-            rs.append(fig.line(a, c0, line_color="grey", line_dash="dashed"))
-            rs.append(fig.line(a, c1, line_color="grey", line_dash="dotted"))
-            pts = paper_points_n10()
-            pa, pz = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
-            pe = np.array([p[2] or 0.0 for p in pts])
-            rs.append(fig.segment(pa, pz - pe, pa, pz + pe, line_color="black"))
-            rs.append(fig.scatter(pa, pz, marker="square", size=7, line_color="black", fill_color="white"))
-            for r in rs[:5]:
-                r.level = "underlay"
-            for x, y, text in ((1.2, h2 - 3, "mode 1"), (0.03, h2 - 9, "mode 2"), (0.012, 2, "mode 3")):
-                fig.text(x=[x], y=[y], text=[text], text_font_size="9pt", text_color="#555555")
-            plot.handles["fs_phase_static"] = rs
-        if plot.handles.get("fs_phase_key") != key:
-            for r in plot.handles.get("fs_phase_table", []):
-                if r in fig.renderers:
-                    fig.renderers.remove(r)
-            rs = []
-            for walls in (True, False):
-                rows = planes.rows(data["N"], data["hydrodynamics"], walls)
-                if rows is None or len(rows) == 0:
-                    continue
-                ok = tables.stable(rows[rows["status"] == "ok"])
-                colour, dash, marker = TABLE_STYLE[walls]
-                for b in branches(ok):
-                    rs.append(fig.line(b[:, 0], b[:, 1], line_color=colour, line_width=1.5, line_dash=dash))
-                if len(ok):
-                    a_ok, z_ok = ok["A"].to_numpy(float), ok["z_c"].to_numpy(float)
-                    rs.append(fig.scatter(a_ok, z_ok, size=6, marker=marker, color=colour))
-                bad = tables.unstable(rows[rows["status"] == "ok"])
-                if len(bad):
-                    a_u, z_u = bad["A"].to_numpy(float), bad["z_c"].to_numpy(float)
-                    rs.append(fig.scatter(a_u, z_u, size=6, marker=marker, line_color=colour, fill_color="white"))
-                out = rows[rows["status"] == "out"]
-                if len(out):
-                    a_out = out["A"].to_numpy(float)
-                    rs.append(fig.scatter(a_out, np.zeros(len(out)), size=9, marker="inverted_triangle", color=colour))
-            plot.handles["fs_phase_table"] = rs
-            plot.handles["fs_phase_key"] = key
-            callback = callback_ref()
-            if callback is not None:
-                callback()
-
-    return hook
+def known_planes(N: int, A: float, walls: bool, side_by_side: bool, level: str, planes: tables.Planes) -> dict:
+    """The known z_c for the systems shown as horizontal lines: dashed (shipped table), dotted (the paper)."""
+    z, colour, dash = [], [], []
+    for w in (True, False):
+        if walls == w or side_by_side:
+            c = SLOT_COLOURS[0 if walls == w else 1]
+            for zc, _ in planes.z_c(N, A, w, level):
+                z.append(zc), colour.append(c), dash.append("dashed")
+            if w:
+                for zc, _ in tables.paper_z_c(N, A, True):
+                    z.append(zc), colour.append("black"), dash.append("dotted")
+    return {"z": z, "colour": colour, "dash": dash}
 
 
 def branches(rows) -> list[np.ndarray]:
@@ -244,145 +67,152 @@ def branches(rows) -> list[np.ndarray]:
     for a, z in zip(rows["A"].to_numpy(float), rows["z_c"].to_numpy(float), strict=True):
         if np.isfinite(z):
             by_a.setdefault(a, []).append(z)
-    n = max((len(v) for v in by_a.values()), default=0)
     out = []
-    for k in range(n):
+    for k in range(max((len(v) for v in by_a.values()), default=0)):
         pts = [(a, sorted(v, reverse=True)[k]) for a, v in sorted(by_a.items()) if len(v) > k]
         if len(pts) >= 2:
             out.append(np.array(pts))
     return out
 
 
-# ---------------------------------------------------------------------- the fiber
-def shape_plot(pipe: hv.streams.Pipe, h: float, title: str, colour: str) -> hv.DynamicMap:
-    """The fiber to scale (beads as circles of diameter 1) in a square window that follows it."""
-    proto = hv.Points([], ["x − x̄", "z"]).opts(
-        radius=0.5, color=colour, alpha=0.75, line_color="black", framewise=True, frame_width=240, frame_height=240,
-        title=title, hooks=[walls_hook(pipe, h)], tools=["hover"], **TOOLBAR,
-    )  # fmt: skip
-
-    window = {"half": 6.0, "zc": 10.0}
-
-    def shape(data):
-        # the window moves only when the fiber nears its edge: fewer range changes, fewer relayouts
-        x, z = data["x"], data["z"]
-        if len(x):
-            half = 0.5 * (len(x) - 1) * 1.01 + 1.5  # holds the straight fiber in any orientation
-            lo, hi = float(z.min()), float(z.max())
-            zc = window["zc"]
-            if half != window["half"] or lo < zc - half + 0.5 or hi > zc + half - 0.5:
-                zc = round(2.0 * 0.5 * (lo + hi)) / 2.0
-            window.update(half=half, zc=zc)
-        half, zc = window["half"], window["zc"]
-        return proto.clone((x, z), extents=(-half, zc - half, half, zc + half))
-
-    return hv.DynamicMap(shape, streams=[pipe])
-
-
-def channel_plot(pipe: hv.streams.Pipe, h: float, title: str, colour: str) -> hv.DynamicMap:
-    """The fiber (to scale) in the whole channel, with the walls and the flow profile v0(z)."""
-    proto = hv.Curve([], "x", "z").opts(
-        color=colour, line_width=4, framewise=True, frame_width=190, frame_height=240, title=title,
-        hooks=[walls_hook(pipe, h), profile_hook(h)], **TOOLBAR,
-    )  # fmt: skip
-
-    def channel(data):
-        # the channel and a margin; beyond the walls' planes (no walls) in steps of 10
-        x, z = data["x"], data["z"]
-        zmin = min(-2.0, 10.0 * np.floor((float(z.min()) - 3.0) / 10.0)) if len(z) else -2.0
-        zmax = max(h + 2.0, 10.0 * np.ceil((float(z.max()) + 3.0) / 10.0)) if len(z) else h + 2.0
-        return proto.clone((x, z), extents=(-0.55 * h, zmin, 0.55 * h, zmax))
-
-    return hv.DynamicMap(channel, streams=[pipe])
+def table_curves(N: int, level: str, planes: tables.Planes) -> tuple[dict, dict]:
+    """The shipped z_c(A) of this N and level: lines (xs, ys, colour, dash) and points (A, z, colour, fill)."""
+    lines = {"xs": [], "ys": [], "colour": [], "dash": []}
+    pts = {"A": [], "z": [], "colour": [], "fill": [], "marker": []}
+    for walls in (True, False):
+        rows = planes.rows(N, level, walls)
+        if rows is None or len(rows) == 0:
+            continue
+        colour, dash, marker = TABLE_STYLE[walls]
+        ok_rows = rows[rows["status"] == "ok"]
+        ok = tables.stable(ok_rows)
+        for b in branches(ok):
+            lines["xs"].append(b[:, 0]), lines["ys"].append(b[:, 1])
+            lines["colour"].append(colour), lines["dash"].append(dash)
+        for frame, fill in ((ok, colour), (tables.unstable(ok_rows), "white")):
+            pts["A"] += list(frame["A"].to_numpy(float))
+            pts["z"] += list(frame["z_c"].to_numpy(float))
+            pts["colour"] += [colour] * len(frame)
+            pts["fill"] += [fill] * len(frame)
+            pts["marker"] += [marker] * len(frame)
+        out = rows[rows["status"] == "out"]
+        pts["A"] += list(out["A"].to_numpy(float))
+        pts["z"] += [0.0] * len(out)
+        pts["colour"] += [colour] * len(out)
+        pts["fill"] += [colour] * len(out)
+        pts["marker"] += ["inverted_triangle"] * len(out)
+    return lines, pts
 
 
-# ---------------------------------------------------------------------- traces and flips
-def _overlay(layers):
-    out = layers[0]
-    for layer in layers[1:]:
-        out = out * layer
-    return out
-
-
-def _zm_curve(data, proto, model, planes):
-    """The z_m trace; its vertical extent also takes in the known planes, so that they are in view."""
-    zc = [z for z, _, _ in known_planes(model.data, planes)]
-    if not zc or not len(data["z_m"]):
-        return proto.clone(data)
-    lo, hi = min(min(zc), float(np.min(data["z_m"]))), max(max(zc), float(np.max(data["z_m"])))
-    pad = 0.05 * (hi - lo) + 0.1
-    return proto.clone(data, extents=(None, lo - pad, None, hi + pad))
-
-
-def zm_plot(model, zm_buffers, flip_pipes, planes: tables.Planes):
-    """z_m(t) of each fiber with its flips marked (z_f), and the known z_c as lines."""
-    style = dict(frame_width=430, frame_height=190, framewise=True, hooks=[zc_hook(model, planes)], **TOOLBAR,
-                 title="z_m(t) · dots: flips z_f · lines: known z_c")  # fmt: skip
-    layers = []
-    for s, colour in enumerate(SLOT_COLOURS):
-        curve = hv.Curve([], "t", "z_m").opts(color=colour, **style)
-        marks = hv.Scatter([], "t", "z_m").opts(color=colour, size=6, line_color="black", **style)
-        layers.append(
-            hv.DynamicMap(partial(_zm_curve, proto=curve, model=model, planes=planes), streams=[zm_buffers[s]])
-        )
-        layers.append(hv.DynamicMap(lambda data, p=marks: p.clone((data["t_f"], data["z_f"])), streams=[flip_pipes[s]]))
-    return _overlay(layers)
-
-
-def kappa_plot(kappa_buffers):
-    """Mean curvature κ(t) of each fiber."""
-    layers = []
-    for s, colour in enumerate(SLOT_COLOURS):
-        curve = hv.Curve([], "t", "kappa").opts(
-            color=colour, frame_width=430, frame_height=150, title="curvature κ(t)", framewise=True, **TOOLBAR
-        )
-        layers.append(hv.DynamicMap(lambda data, p=curve: p.clone(data), streams=[kappa_buffers[s]]))
-    return _overlay(layers)
-
-
-def _tau(data, proto, model, h: float):
-    """1/τ at z_f; the vertical range takes in Jeffery's line (drawn by a hook) and the points."""
+def jeffery_line(N: int, h: float) -> dict:
+    """Jeffery's 1/τ(z) for a spheroid of aspect ratio N in this channel."""
     z = np.linspace(0.5, h / 2 - 0.5, 80)
-    top = float(np.max(jeffery_frequency(poiseuille_shear_rate(z, h), model.data["N"])))
-    if len(data["inv_tau"]):
-        top = max(top, float(np.max(data["inv_tau"])))
-    return proto.clone((data["z_tau"], data["inv_tau"]), extents=(0.0, 0.0, h / 2, 1.1 * top))
+    return {"x": z, "y": jeffery_frequency(poiseuille_shear_rate(z, h), N)}
 
 
-def tau_plot(model, flip_pipes, h: float):
-    """Tumbling frequency 1/τ against z_f, with Jeffery's line for a spheroid of aspect ratio N."""
-    layers = []
-    for s, colour in enumerate(SLOT_COLOURS):
-        proto = hv.Scatter([], "z_f", "1/τ").opts(
-            color=colour, size=6, line_color="black", frame_width=260, frame_height=190, framewise=True,
-            title="1/τ against z_f · dashed: Jeffery", hooks=[jeffery_hook(model, h)], yformatter="%.4f",
-            **TOOLBAR,
-        )  # fmt: skip
-        layers.append(hv.DynamicMap(partial(_tau, proto=proto, model=model, h=h), streams=[flip_pipes[s]]))
-    return _overlay(layers)
+class Figures:
+    """Every plot of one explorer and the sources that feed them (two fibers: slot 0 and its twin, slot 1)."""
 
+    def __init__(self, h: float, planes: tables.Planes):
+        self.h, self.planes = h, planes
+        src = ColumnDataSource
+        self.beads = [src({"x": [], "z": []}) for _ in range(2)]
+        self.trace = [src({"t": [], "z_m": [], "kappa": []}) for _ in range(2)]
+        self.flips = [src({"t": [], "z_f": [], "z_tau": [], "inv_tau": [], "A": []}) for _ in range(2)]
+        self.star = [src({"A": [], "z": []}) for _ in range(2)]
+        self.zc = src({"z": [], "colour": [], "dash": []})
+        self.curves = src({"xs": [], "ys": [], "colour": [], "dash": []})
+        self.points = src({"A": [], "z": [], "colour": [], "fill": [], "marker": []})
+        self.jeffery = src({"x": [], "y": []})
+        self.windows = [(Range1d(-6, 6), Range1d(4, 16)) for _ in range(2)]
+        self.shape, self.channel, self.wall_marks = [], [], []
+        for s, colour in enumerate(SLOT_COLOURS):
+            xr, zr = self.windows[s]
+            title = "fiber shape (to scale)" if s == 0 else "its twin, other system"
+            f = _fig(title, 240, 240, x_range=xr, y_range=zr, x_axis_label="x − x̄", y_axis_label="z")
+            f.circle("x", "z", radius=0.5, source=self.beads[s], color=colour, alpha=0.75, line_color="black")
+            g = _fig("in the channel", 190, 240, x_range=Range1d(-0.55 * h, 0.55 * h), y_range=Range1d(-2, h + 2))
+            g.line("x", "z", source=self.beads[s], color=colour, line_width=4)
+            zp = np.linspace(0, h, 60)
+            x0, scale = -0.5 * h, 0.4 * h
+            g.line(x0 + scale * 4 * zp * (h - zp) / h**2, zp, line_color="#aaaaaa", level="underlay")
+            zs = np.linspace(0, h, 11)[1:-1]
+            g.segment(np.full_like(zs, x0), zs, x0 + scale * 4 * zs * (h - zs) / h**2, zs, line_color="#aaaaaa")
+            self.shape.append(f)
+            self.channel.append(g)
+            self.wall_marks.append(_walls(f, h) + _walls(g, h))
+        self.zm = _fig("z_m(t) · dots: flips z_f · lines: known z_c", 430, 190, x_axis_label="t", y_axis_label="z_m")
+        self.zm.hspan("z", source=self.zc, line_color="colour", line_dash="dash", line_width=1.5)
+        self.kappa = _fig("curvature κ(t)", 430, 150, x_axis_label="t", y_axis_label="κ")
+        self.tau = _fig("1/τ against z_f · dashed: Jeffery", 260, 190, x_axis_label="z_f", y_axis_label="1/τ")
+        self.tau.line("x", "y", source=self.jeffery, line_color="black", line_dash="dashed", legend_label="Jeffery")
+        self.tau.legend.location = "top_right"
+        self.tau.legend.background_fill_alpha = 0.6
+        self.phase = self._phase()
+        for s, colour in enumerate(SLOT_COLOURS):
+            self.zm.line("t", "z_m", source=self.trace[s], color=colour)
+            self.zm.scatter("t", "z_f", source=self.flips[s], color=colour, size=6, line_color="black")
+            self.kappa.line("t", "kappa", source=self.trace[s], color=colour)
+            self.tau.scatter("z_tau", "inv_tau", source=self.flips[s], color=colour, size=6, line_color="black")
+            self.phase.scatter("A", "z_f", source=self.flips[s], color=colour, size=4, alpha=0.8)
+            self.phase.scatter("A", "z", source=self.star[s], color=colour, size=16, marker="star", line_color="black")
 
-def phase_plot(model, flip_pipes, live_pipes, planes: tables.Planes, h: float, on_new_models=None):
-    """The Γ diagram: A (log) against z, the modes, the shipped z_c(A), the paper's points, the live fiber."""
-    style = dict(
-        logx=True, xlim=(0.01, 5.0), ylim=(0, h / 2), frame_width=360, frame_height=250, framewise=False,
-        title="Γ diagram: A against z · ★ the fiber, dots: its z_f",
-        hooks=[phase_hook(model, planes, h, on_new_models)], **TOOLBAR,
-    )  # fmt: skip
-    layers = []
-    for s, colour in enumerate(SLOT_COLOURS):
-        trail = hv.Scatter([], "A", "z").opts(color=colour, size=4, alpha=0.8, **style)
-        live = hv.Scatter([], "A", "z").opts(color=colour, size=16, marker="star", line_color="black", **style)
+    def _phase(self) -> figure:
+        """The Γ diagram's background: mode regions and boundaries, the paper's points, the shipped curves."""
+        h2 = self.h / 2
+        f = _fig("Γ diagram: A against z · ★ the fiber, dots: its z_f", 360, 250, x_axis_type="log",
+                 x_range=Range1d(0.01, 5.0), y_range=Range1d(0, h2), x_axis_label="A", y_axis_label="z")  # fmt: skip
+        a = np.geomspace(0.01, 5.0, 120)
+        c0 = np.clip(h2 - self.planes.gamma0 * a, 0, h2)
+        c1 = np.clip(h2 - self.planes.gamma1 * a, 0, h2)
+        for (lo, hi), colour in zip([(c0, np.full_like(a, h2)), (c1, c0), (0 * a, c1)], MODE_COLOURS, strict=True):
+            f.varea(x=a, y1=lo, y2=hi, fill_color=colour, fill_alpha=0.9, level="underlay")
+        f.line(a, c0, line_color="grey", line_dash="dashed")
+        f.line(a, c1, line_color="grey", line_dash="dotted")
+        pts = paper_points_n10()
+        pa, pz = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+        pe = np.array([p[2] or 0.0 for p in pts])
+        f.segment(pa, pz - pe, pa, pz + pe, line_color="black")
+        f.scatter(pa, pz, marker="square", size=7, line_color="black", fill_color="white")
+        for x, y, text in ((1.2, h2 - 3, "mode 1"), (0.03, h2 - 9, "mode 2"), (0.012, 2, "mode 3")):
+            f.text(x=[x], y=[y], text=[text], text_font_size="9pt", text_color="#555555")
+        f.multi_line("xs", "ys", source=self.curves, line_color="colour", line_dash="dash", line_width=1.5)
+        f.scatter("A", "z", source=self.points, marker="marker", size=6, line_color="colour", fill_color="fill")
+        return f
 
-        def trail_cb(data, p=trail):
-            z = np.clip(data["z_f"], 0.0, h / 2)
-            return p.clone((np.full(len(z), data["A"]), z))
+    def set_model(self, N: int, A: float, walls: bool, side_by_side: bool, level: str) -> None:
+        """Redraw what depends on the model: walls, known planes, shipped curves, Jeffery's line."""
+        for s in range(2):
+            w = walls ^ bool(s)
+            for m, on in zip(self.wall_marks[s], (w, w, not w, not w) * 2, strict=True):
+                if m.visible != on:
+                    m.visible = on
+        zc = known_planes(N, A, walls, side_by_side, level, self.planes)
+        if zc != self.zc.data:
+            self.zc.data = zc
+        key = (N, level)
+        if getattr(self, "_curves_key", None) != key:
+            self._curves_key = key
+            self.curves.data, self.points.data = table_curves(N, level, self.planes)
+            self.jeffery.data = jeffery_line(N, self.h)
 
-        def live_cb(data, p=live):
-            if data.get("z_m") is None:
-                return _empty(p)
-            return p.clone(([data["A"]], [min(max(data["z_m"], 0.0), h / 2)]))
+    def clear(self, slot: int) -> None:
+        """Empty the traces and flips of ``slot`` (its fiber restarted)."""
+        self.trace[slot].data = {"t": [], "z_m": [], "kappa": []}
+        self.flips[slot].data = {"t": [], "z_f": [], "z_tau": [], "inv_tau": [], "A": []}
+        self.star[slot].data = {"A": [], "z": []}
 
-        layers.append(hv.DynamicMap(trail_cb, streams=[flip_pipes[s]]))
-        layers.append(hv.DynamicMap(live_cb, streams=[live_pipes[s]]))
-    return _overlay(layers)
+    def show_beads(self, slot: int, pos: np.ndarray | None) -> None:
+        """The fiber of ``slot`` at ``pos`` (N, 3), x about its mean; the shape's window follows it."""
+        if pos is None:
+            self.beads[slot].data = {"x": [], "z": []}
+            return
+        x, z = pos[:, 0] - pos[:, 0].mean(), pos[:, 2]
+        self.beads[slot].data = {"x": x, "z": z}
+        xr, zr = self.windows[slot]
+        half = 0.5 * (len(x) - 1) * 1.01 + 1.5  # holds the straight fiber in any orientation
+        lo, hi = float(z.min()), float(z.max())
+        if xr.end != half or lo < zr.start + 0.5 or hi > zr.end - 0.5:  # moves only near the window's edge
+            zc = round(lo + hi) / 2.0
+            xr.update(start=-half, end=half)
+            zr.update(start=zc - half, end=zc + half)

@@ -68,13 +68,12 @@ def readout_html(cols: list[dict], state: str, fps: float | None, frames_drawn: 
 
 
 def readout_values(
-    run: Run, h: float, scale: PhysicalScale, thresholds: tuple[float, float], beads: int, speed: float | None
+    run: Run, shown: tuple, h: float, scale: PhysicalScale, thresholds: tuple[float, float], speed: float | None
 ) -> dict:
-    """One fiber's readout quantities, reduced and physical (None where not defined yet): ``thresholds`` are
-    (Γ0, Γ1) for the mode, ``beads`` the beads drawn, ``speed`` the simulated t0/s reached (None when paused)."""
-    t, pos, n_flips, event, error = run.snapshot
+    """One fiber's readout quantities at the state ``shown`` (time, positions, flips so far), reduced and physical
+    (None where not defined yet): ``thresholds`` are (Γ0, Γ1) for the mode, ``speed`` the simulated t0/s shown."""
+    t, pos, flips = shown
     pos = np.asarray(pos)
-    flips = run.flips(n_flips)
     z_m = float(distance_to_wall(pos, h))
     gamma = float(shear_to_bending(flips[-1].z_f if flips else z_m, run.model.A, h))
     tau = flips[-1].time - flips[-2].time if len(flips) >= 2 else None
@@ -87,13 +86,13 @@ def readout_values(
         "z_f": flips[-1].z_f if flips else None,
         "tau": tau,
         "mode": mode_name(gamma, run.walls, *thresholds),
-        "beads": beads,
+        "beads": len(pos),
         "speed": speed,
         "t_s": scale.to_seconds(t),
         "z_m_um": scale.to_micrometres(z_m),
         "tau_s": scale.to_seconds(tau) if tau is not None else None,
         "x_mm": scale.to_micrometres(float(pos[:, 0].mean())) / 1000.0,
-        "stopped": run.done,
+        "stopped": run.done and t >= run.time,
     }
 
 

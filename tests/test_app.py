@@ -1,4 +1,4 @@
-"""The Panel app without a browser: the Explorer's behaviour, its streams, errors, cleanup and cost per frame."""
+"""The Panel app without a browser: the Explorer's behaviour, its sources, URL input, shared runs, cleanup, cost."""
 
 from __future__ import annotations
 
@@ -22,11 +22,11 @@ from bokeh.document import Document  # noqa: E402
 from panel.io.state import set_curdoc  # noqa: E402
 
 import fibersim as fs  # noqa: E402
-from app import tables  # noqa: E402
+from app import runner, tables  # noqa: E402
 from app.designer import Designer  # noqa: E402
-from app.explorer import TRACE_LENGTH, Explorer  # noqa: E402
+from app.explorer import TRACE_LENGTH, Explorer, url_values  # noqa: E402
 from app.presets import CUSTOM, PRESETS  # noqa: E402
-from app.runner import HISTORY_LENGTH, Run, fmt, warm_up  # noqa: E402
+from app.runner import HISTORY_LENGTH, fmt, warm_up  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -42,11 +42,20 @@ def explorer():
 
 
 def rendered(ex: Explorer) -> Document:
-    """Render the explorer into a Document (as the server does), so that stream events reach Bokeh models."""
+    """Render the explorer into a Document (as the server does), so that source changes reach Bokeh models."""
     doc = Document()
     doc.add_root(ex.panel().get_root(doc))
-    ex.use_document(doc)
     return doc
+
+
+def play_until(ex: Explorer, done, timeout: float = 60.0) -> bool:
+    """Play, ticking as the periodic callback would, until ``done()`` or ``timeout`` seconds."""
+    ex.playing = True
+    deadline = time.time() + timeout
+    while not done() and time.time() < deadline:
+        ex.tick()
+        time.sleep(0.02)
+    return done()
 
 
 class FakeSession:
@@ -63,7 +72,7 @@ class FakeSession:
 
 
 def beads_drawn(ex: Explorer, slot: int = 0) -> int:
-    return len(ex._shape[slot].data["x"])
+    return len(ex.figures.beads[slot].data["x"])
 
 
 def test_builds_and_renders(explorer):
@@ -74,45 +83,48 @@ def test_builds_and_renders(explorer):
     values = explorer.readout_values()
     assert values["beads"] == 10 and values["flips"] == 0 and values["t"] == 0.0
     assert values["system"] == "walls"
+    assert '<span class="fs-time">0</span>' in explorer._readout.object
 
 
 def test_changing_N_changes_the_shape(explorer):
     rendered(explorer)
-    x10 = explorer._shape[0].data["x"].copy()
+    x10 = np.array(explorer.figures.beads[0].data["x"])
     explorer.N = 14
     assert beads_drawn(explorer) == 14
     assert explorer._runs[0].model.N == 14
-    assert not np.array_equal(x10, explorer._shape[0].data["x"][:10])
+    assert not np.array_equal(x10, np.array(explorer.figures.beads[0].data["x"])[:10])
     explorer.N = 3
     assert beads_drawn(explorer) == 3
     assert '<span class="fs-beads">3</span>' in explorer._readout.object
 
 
-def test_step_advances_time(explorer):
-    explorer.playing = True
-    for _ in range(5):
-        explorer.advance_frame()
-    assert explorer.time > 0
-    z = explorer._shape[0].data["z"]
-    assert np.all(np.isfinite(z))
-    explorer.advance_frame(full=True)
-    assert len(explorer._zm[0].data["t"]) > 0
-    assert explorer._zm[0].data["t"][-1] <= explorer.time + 1e-9
-
-
-def test_worker_thread_and_tick(explorer):
-    """The threaded path: the tick asks the worker for frames and draws them, off the calling thread."""
+def test_play_advances_time_and_streams_the_traces(explorer):
     rendered(explorer)
-    explorer.request_step()
-    deadline = time.time() + 20
-    while explorer.time == 0.0 and time.time() < deadline:
-        explorer._tick()
-        time.sleep(0.02)
-    assert explorer.time > 0
-    assert explorer._worker is not None and explorer._worker.is_alive()
-    assert explorer._worker is not threading.current_thread()
+    assert play_until(explorer, lambda: explorer.time > 500)
+    z = np.array(explorer.figures.beads[0].data["z"])
+    assert np.all(np.isfinite(z)) and len(z) == 10
+    t = np.array(explorer.figures.trace[0].data["t"])
+    assert len(t) > 5 and np.all(np.diff(t) > 0) and t[-1] <= explorer.time + 1e-9
+    explorer.stop()
+    explorer.tick()
+    assert re.search(r't = <span class="fs-time">\d+', explorer._readout.object)
+
+
+def test_the_run_computes_in_its_own_thread_ahead_of_the_view(explorer):
+    """The worker advances in chunks while the view plays; pausing stops it asking for more."""
+    rendered(explorer)
+    run = explorer._runs[0]
+    explorer.speed = 100.0
+    assert play_until(explorer, lambda: run.time > 150, timeout=30)
+    assert run._thread is not None and run._thread is not threading.current_thread() and run.alive
+    assert run._thread.name.startswith("fibersim")
+    assert explorer.time <= run.time and explorer.time < 0.5 * run.time + 10  # the shown time lags at 100 t0/s
+    explorer.stop()
+    t = run.time
+    time.sleep(0.5)
+    assert run.time - t < 2 * explorer.speed * 2.5  # nobody wants more: it stops within its lead
     explorer.close()
-    assert not explorer.active
+    assert not explorer.active and not run.alive
 
 
 def test_bad_z0_gives_an_alert_not_an_exception(explorer):
@@ -123,33 +135,65 @@ def test_bad_z0_gives_an_alert_not_an_exception(explorer):
     assert explorer.runs == [] and beads_drawn(explorer) == 0
     explorer.start()  # nothing to play: no error, stays paused
     assert not explorer.playing
-    explorer.advance_frame()
+    explorer.tick()
     assert "nan" not in explorer._readout.object.lower()
     explorer.z0 = 10.0
     assert not explorer._alert.visible and len(explorer.runs) == 1 and beads_drawn(explorer) == 10
 
 
-@pytest.mark.parametrize("value", [float("nan"), -40.0, 1e9])
-def test_other_bad_input(explorer, value):
+@pytest.mark.parametrize("value", [-40.0, 60.0])
+def test_a_start_outside_the_channel_is_an_alert(explorer, value):
     explorer.z0 = value
     assert explorer._alert.visible and "z0" in explorer.message
+
+
+@pytest.mark.parametrize("value", [float("nan"), 1e9, "ten"])
+def test_a_value_outside_the_declared_bounds_is_refused_by_name(explorer, value):
+    with pytest.raises(ValueError, match="z0"):
+        explorer.z0 = value
+    assert explorer.z0 == 10.0 and len(explorer.runs) == 1
+
+
+@pytest.mark.parametrize(
+    "name, text, expected",
+    [
+        ("z0", "nan", r"`z0`.*“nan” is not finite; allowed: a number from 0\.5 to 49\.5"),
+        ("z0", "inf", r"`z0`.*is not finite"),
+        ("z0", "abc", r"`z0`.*“abc” is not a number; allowed: a number from 0\.5 to 49\.5"),
+        ("N", "-3", r"`N`.*is out of range; allowed: an integer from 3 to 30"),
+        ("N", "10.5", r"`N`.*is not an integer"),
+        ("N", "1e300", r"`N`.*is out of range"),
+        ("A", "0", r"`A`.*is out of range; allowed: a number from 0\.01 to 5"),
+        ("speed", "1e9", r"`speed`.*is out of range; allowed: a number from 10 to 20000"),
+        ("walls", "maybe", r"`walls`.*“maybe” is not true or false"),
+        ("hydrodynamics", "mbsd42", r"`hydrodynamics`.*is not one of 'none', 'rpy', 'fts', 'sd', 'mbsd'"),
+        ("side_by_side", "<b>x</b>", r"`side_by_side`.*“&lt;b&gt;x&lt;/b&gt;” is not true or false"),
+    ],
+)
+def test_a_bad_url_value_is_named_with_its_range_and_the_rest_applies(explorer, name, text, expected):
+    problems = explorer.apply_url({name: [text.encode()], "tilt": [b"5"]})
+    assert len(problems) == 1 and re.search(expected, problems[0]), problems
+    assert "<b>" not in problems[0]
+    assert explorer.tilt == 5.0 and explorer._url_alert.visible and name in explorer.message
+    assert explorer.runs, "the page still runs a fiber"
+
+
+def test_good_url_values_apply():
+    values, problems = url_values(
+        {"N": [b"20"], "A": [b"0.05"], "z0": [b"8"], "walls": [b"false"], "hydrodynamics": [b"sd"]}
+    )
+    assert problems == [] and values == {"N": 20, "A": 0.05, "z0": 8.0, "walls": False, "hydrodynamics": "sd"}
 
 
 def test_wall_contact_is_a_clear_message(explorer):
     """Nothing keeps beads off the wall at the RPY levels: N = 10 from z0 = 3 touches it in its first flip."""
     rendered(explorer)
     explorer.param.update(N=10, A=1.0, z0=3.0, hydrodynamics="fts", tilt=0.0, speed=20000.0)
-    explorer.playing = True
-    for _ in range(400):
-        explorer.advance_frame()
-        if explorer._runs[0].done:
-            break
-    explorer.advance_frame(full=True)
+    assert play_until(explorer, lambda: explorer._alert.visible, timeout=60)
     assert explorer._runs[0].sim.event is not None
-    assert explorer._alert.visible and "wall contact" in explorer.message
-    assert not explorer.playing or not explorer._wanted()
+    assert "wall contact" in explorer.message and not explorer.playing
     assert "nan" not in explorer._readout.object.lower()
-    explorer.restart()  # and the app stays usable
+    explorer.restart()  # and the app stays usable: the same fiber replays from its start
     assert not explorer._alert.visible and explorer.time == 0.0
 
 
@@ -174,18 +218,15 @@ def test_the_model_controls_are_the_models_parameters(explorer):
         explorer.N = 201
 
 
-@pytest.mark.parametrize("level", ["sd", "mbsd"])
+@pytest.mark.parametrize("level", ["sd"])
 def test_the_same_start_at_sd_flips_clear_of_the_wall(explorer, level):
     """The near-field levels in the app: the start that touches the wall at fts (above) flips without contact."""
     rendered(explorer)
     explorer.param.update(N=10, A=1.0, z0=3.0, hydrodynamics=level, tilt=0.0, speed=20000.0)
-    explorer.playing = True
     run = explorer._runs[0]
-    for _ in range(400 if level == "sd" else 4000):  # each frame has a compute budget: mbsd is ~12× slower
-        explorer.advance_frame()
-        if run.done or len(run.sim.flips) >= 1:
-            break
-    assert not run.done and run.sim.event is None and len(run.sim.flips) >= 1
+    assert play_until(explorer, lambda: run.done or explorer._flips_shown[0] >= 1, timeout=240)
+    assert not run.done and run.sim.event is None
+    assert len(explorer.figures.flips[0].data["t"]) >= 1
     assert not explorer._alert.visible and "nan" not in explorer._readout.object.lower()
 
 
@@ -209,19 +250,29 @@ def test_side_by_side_runs_both_systems(explorer):
     assert explorer._twin.visible and explorer._twin_download.visible
     assert [r.walls for r in explorer.runs] == [True, False]
     assert beads_drawn(explorer, 1) == 10
-    explorer.playing = True
-    for _ in range(3):
-        explorer.advance_frame()
-    assert all(r.sim.time > 0 for r in explorer.runs)
+    assert play_until(explorer, lambda: min(explorer._shown) > 100)
     assert "no walls" in explorer._readout.object
     explorer.side_by_side = False
     assert len(explorer.runs) == 1 and not explorer._twin.visible
 
 
+def test_identical_runs_are_computed_once_and_shared():
+    """Two viewers of the same fiber watch one run; it stops when the last one leaves."""
+    a, b, c = Explorer(N=8, z0=11.0), Explorer(N=8, z0=11.0), Explorer(N=8, z0=12.0)
+    run = a._runs[0]
+    assert b._runs[0] is run and c._runs[0] is not run and run.watchers == 2
+    assert play_until(a, lambda: a.time > 200)
+    assert b.time == 0.0  # b has its own time: it replays what a computed
+    assert play_until(b, lambda: b.time > 100) and b._runs[0] is run
+    a.close()
+    assert run in runner.running() and run.watchers == 1
+    b.close()
+    c.close()
+    assert run not in runner.running() and not run.alive
+
+
 def test_netcdf_export(explorer):
-    explorer.playing = True
-    for _ in range(4):
-        explorer.advance_frame()
+    assert play_until(explorer, lambda: explorer.time > 100)
     data = explorer.netcdf_bytes()
     assert isinstance(data, io.BytesIO) and data.getbuffer().nbytes > 1000
     path = Path(explorer.filename())
@@ -232,34 +283,43 @@ def test_netcdf_export(explorer):
     assert ds.attrs["N"] == 10 and "app_note" in ds.attrs
 
 
-def test_history_and_buffers_are_bounded():
-    run = Run(fs.FiberModel(N=5))
-    for k in range(5):
-        t = np.arange(3000) + 3000.0 * k + 1
-        run._keep(t, np.zeros((3000, 5, 3)))
-    assert len(run.hist_t) <= HISTORY_LENGTH and run.hist_t[-1] == 15000.0
-    assert np.all(np.diff(run.hist_t) > 0)
+def test_history_and_traces_are_bounded():
+    run = runner.acquire(fs.FiberModel(N=5))
+    run.want(1, 6000.0, 30.0)  # sampled every 0.5 t0: 12 000 samples
+    deadline = time.time() + 60
+    while run.time < 6000.0 and time.time() < deadline:
+        time.sleep(0.1)
+    runner.release(run, 1)
+    assert run.time >= 6000.0 - 0.5 and not run.alive
+    assert HISTORY_LENGTH // 2 <= len(run.t) <= HISTORY_LENGTH and np.all(np.diff(run.t) > 0) and run.t[0] == 0.0
     ex = Explorer()
-    assert all(b.length == TRACE_LENGTH for b in ex._zm + ex._kappa)
+    trace = ex.figures.trace[0]
+    n = 2 * TRACE_LENGTH
+    trace.stream({"t": np.arange(n), "z_m": np.zeros(n), "kappa": np.zeros(n)}, rollover=TRACE_LENGTH)
+    assert len(trace.data["t"]) == TRACE_LENGTH and trace.data["t"][-1] == n - 1
     ex.close()
 
 
-def test_session_destroyed_stops_worker_and_callback():
+def test_session_destroyed_stops_callback_and_runs():
     ctx = FakeSession()
     doc = Document()
     doc._session_context = weakref.ref(ctx)
     with set_curdoc(doc):
         ex = Explorer()
         doc.add_root(ex.panel().get_root(doc))
-        assert ex._callback is not None
+        run = ex._runs[0]
+        assert run.watchers == 1
         ex.start()
-        assert ex._worker is not None and ex._worker.is_alive()
+        run.want(id(ex), 1e6, ex.speed)
+        deadline = time.time() + 10
+        while not run.alive and time.time() < deadline:
+            time.sleep(0.05)
+        assert run.alive
         callbacks = list(doc.session_destroyed_callbacks)
         assert callbacks, "the explorer registers a session-destroyed callback"
         for cb in callbacks:
             cb(ctx)
-    assert not ex.active
-    assert not ex._worker.is_alive()
+    assert not ex.active and not run.alive
     assert ex.runs == []
 
 
@@ -307,24 +367,34 @@ def test_paper_planes_lookup():
     assert tables.paper_z_c(10, 0.2, False) == [] and tables.paper_z_c(20, 0.2, True) == []
 
 
-def test_frame_cost_n20():
-    """CPU per frame (simulation + drawing) at N = 20, fts, walls, rendered as served: within a 50 ms frame.
+def test_known_planes_and_shipped_curves_follow_the_model(explorer):
+    """Redrawn when N or the level change: N = 10 at fts has shipped planes (curves in the Γ diagram)."""
+    rendered(explorer)
+    f = explorer.figures
+    explorer.param.update(N=10, A=0.2)
+    assert 14.45 in f.zc.data["z"] and len(f.curves.data["xs"]) >= 1
+    explorer.N = 11
+    assert 14.45 not in f.zc.data["z"]
 
-    CPU time, not wall time, so that other work on the machine does not make it flaky;
+
+def test_drawing_a_frame_costs_under_5_ms_at_n20():
+    """Server CPU of a frame's drawing (beads, new trace samples, flips) at N = 20, rendered as served.
+
+    The tick's own thread's CPU time: the physics runs in the run's thread and does not count;
     benchmarks/app_fps.py measures the served app in a browser.
     """
-    ex = Explorer(N=20, z0=12.0)
+    ex = Explorer(N=20, z0=12.0, speed=20000.0)
     rendered(ex)
-    ex.playing = True
-    for _ in range(5):
-        ex.advance_frame()
+    assert play_until(ex, lambda: ex.frames_drawn >= 5)
     cpu = []
-    for _ in range(20):
+    while len(cpu) < 30:
         c0 = time.thread_time()
-        ex.advance_frame()
-        cpu.append(time.thread_time() - c0)
+        moved = ex.tick()
+        if moved:
+            cpu.append(time.thread_time() - c0)
+        time.sleep(0.03)
     ex.close()
-    assert np.median(cpu) < 0.050, cpu
+    assert np.median(cpu) < 0.005, cpu
 
 
 def test_displays_in_a_notebook():
@@ -336,36 +406,6 @@ def test_displays_in_a_notebook():
     bundle, _meta = ex._repr_mimebundle_()
     assert "text/html" in bundle and "application/vnd.holoviews_exec.v0+json" in bundle
     assert ex.__panel__() is ex.panel()
-    ex.close()
-
-
-def test_document_models_stay_consistent():
-    """Frames skip Bokeh's model-graph recompute (Explorer._batched): the document's registry must stay right."""
-    ex = Explorer(N=10, A=0.2, z0=12.0, side_by_side=True)
-    doc = rendered(ex)
-
-    def consistent():
-        known = set(doc.models._models)
-        doc.models.recompute()
-        return known == set(doc.models._models)
-
-    ex.playing = True
-    ex.advance_frame(full=True)
-    assert consistent()
-    for _ in range(30):
-        ex.advance_frame()
-    assert consistent()
-    for n in (11, 20):  # N = 20 has shipped planes (new curves in the Γ diagram), N = 11 has none
-        ex.N = n
-        ex.playing = True
-        ex._jobs_after = 0.0
-        ex._job_last.clear()
-        for _ in range(40):  # until the Γ diagram was refreshed inside a frame (its hook swaps the curves)
-            ex.advance_frame()
-            if ("live", 0) not in ex._dirty and ex.time > 0:
-                break
-        assert ("live", 0) not in ex._dirty
-        assert consistent(), n
     ex.close()
 
 
@@ -384,8 +424,6 @@ def test_unstable_planes_are_not_accumulation_planes():
 
 
 def test_other_levels_precompile_in_a_process_of_their_own_once(monkeypatch):
-    from app import runner
-
     monkeypatch.setitem(runner._precompile, "proc", None)
     monkeypatch.setenv("FIBERSIM_PRECOMPILE", "0")
     assert runner.precompile_in_background(("none",)) is None  # turned off

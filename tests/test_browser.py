@@ -117,6 +117,35 @@ def test_play_advances_time(app_page):
     wait_text(app_page, ".fs-state", "paused")
 
 
+@pytest.mark.parametrize(
+    "query, names",
+    [
+        ("z0=nan", ["z0"]),
+        ("N=abc&A=-1&speed=inf", ["N", "A", "speed"]),
+        ("z0=1e400&tilt=999&walls=maybe&side_by_side=2", ["z0", "tilt", "walls", "side_by_side"]),
+        ("hydrodynamics=%3Cscript%3Ealert(1)%3C/script%3E&N=1e9", ["hydrodynamics", "N"]),
+    ],
+)
+def test_bad_url_values_leave_a_working_page_naming_them(app_page, url, query, names):
+    """Text for a number, NaN, inf, negative, huge, an unknown level, markup: a message per parameter, with its
+    range, and the page works (the default fiber is drawn and plays)."""
+    page = app_page.context.new_page()
+    dialogs: list[str] = []
+    page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
+    try:
+        page.goto(f"{url}?{query}", timeout=60_000)
+        wait_text(page, ".fs-beads", "10", 60_000)
+        for name in names:
+            message = page.locator("p", has_text=f"URL parameter {name}:").first
+            message.wait_for(timeout=10_000)
+            assert re.search(r"allowed|is not (true or false|one of)", message.inner_text()), message.inner_text()
+        assert "Traceback" not in page.content() and not dialogs  # markup is shown as text, never run
+        page.locator(".fs-play button").first.click()
+        assert wait_until(lambda: float(text(page, ".fs-time") or "0") > 1, app_page=page)
+    finally:
+        page.close()
+
+
 def test_preset_and_screenshot(app_page):
     app_page.locator("select").first.select_option(label="escape: stiff fiber without walls")
     app_page.get_by_text("No walls, no plane for a stiff fiber").first.wait_for(timeout=20_000)

@@ -84,11 +84,9 @@ PROBE = textwrap.dedent(
             "active": sum(bool(e.active) for e in explorers),
             # per explorer, to tell a session that stops drawing from a client that stops reading
             "explorer_state": sorted(
-                [e.N, e.A, e.z0, e.hydrodynamics, bool(e.side_by_side), e.frames_drawn, dict(e._skips),
-                 e._backlog(), e._idle.is_set(), bool(e.playing), [bool(r.done) for r in e.runs],
-                 [m[:120] for m in e._errors if m],
-                 None if e._last_tick is None else round(time.perf_counter() - e._last_tick, 2),
-                 list(e._transient_faults)]
+                [e.N, e.A, e.z0, e.hydrodynamics, bool(e.side_by_side), e.frames_drawn, bool(e.playing),
+                 [bool(r.done) for r in e.runs], [round(r.time) for r in e.runs], [m[:120] for m in e._errors if m],
+                 None if e._last_tick is None else round(time.perf_counter() - e._last_tick, 2)]
                 for e in explorers
             ),
             "callbacks": sum(1 for o in running if o is not panel_timer),
@@ -315,7 +313,8 @@ def load(tmp_path_factory):
 def test_every_session_runs_a_simulation(load):
     assert all(load["connected"]), "a session lost its connection during the load"
     mid = load["probes"][0][1]
-    assert len(mid["threads"]) == N_SESSIONS and mid["active"] == N_SESSIONS, mid
+    runs = sum(2 if f.get("side_by_side") else 1 for f in FIBERS[:N_SESSIONS])  # a thread per fiber
+    assert len(mid["threads"]) == runs and mid["active"] == N_SESSIONS, mid
     # the server keeps drawing every session's frames through the second half of the load ...
     half = next(snap for t, snap in load["probes"] if t >= LOAD_S / 2)["explorer_state"]
     end = load["probe_end"]["explorer_state"]
@@ -323,8 +322,8 @@ def test_every_session_runs_a_simulation(load):
     idle = [e[:5] for e, f in zip(half, end, strict=True) if f[5] <= e[5]]
     assert not idle, (
         f"the server drew no frame for {idle} in the second half of the load; the explorers [N, A, z0, level, "
-        f"side by side, frames drawn, skipped ticks, backlog, idle, playing, runs done, errors, s since the last "
-        f"tick, retried faults] {half} -> {end}; the server's log ends:\n{load['log_tail']()}"
+        f"side by side, frames drawn, playing, runs done, runs' times, errors, s since the last tick] "
+        f"{half} -> {end}; the server's log ends:\n{load['log_tail']()}"
     )
     # ... and they keep reaching every client. These 8 Python clients share one interpreter lock; in CI one
     # once went 10 s without a message (cause not found; the check above now tells a session that stops
@@ -334,8 +333,8 @@ def test_every_session_runs_a_simulation(load):
     stalled = [FIBERS[i] for i, (a, b) in enumerate(zip(before, last, strict=True)) if b <= a]
     assert not stalled, (
         f"no frame reached the clients of {stalled} in the last {t_end - t_mid:.0f} s; frames per client "
-        f"{before} -> {last}; the server's explorers [N, A, z0, level, side by side, frames drawn, skipped "
-        f"ticks, backlog, idle, playing, runs done, errors, s since the last tick, retried faults] at half time "
+        f"{before} -> {last}; the server's explorers [N, A, z0, level, side by side, frames drawn, playing, "
+        f"runs done, runs' times, errors, s since the last tick] at half time "
         f"{half} and at the end {end}; the server's log ends:\n{load['log_tail']()}"
     )
 
