@@ -170,3 +170,72 @@ def elastic_stiffness_fd(pos: np.ndarray, k: float, l0: float, A: float) -> np.n
                 for e in range(3):
                     kmat[3 * i + e, col] = (fp[i, e] - fm[i, e]) / (2.0 * eps)
     return kmat
+
+
+#: range δ (gap, d) of the contact repulsion between non-bonded beads at the near-field levels (model.md §2)
+CONTACT_RANGE = 0.002
+#: strength F0 (f0) of the contact repulsion: its force at touching (gap 0)
+CONTACT_STRENGTH = 10.0
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def contact_energy(pos: np.ndarray, delta: float, f0: float) -> float:
+    """Contact energy (f0·d) ``U_c = Σ_{|i−j|≥2, g<δ} (F0 δ/3)(1 − g/δ)³``, g = |r_j − r_i| − d, of positions (N, 3)."""
+    n = pos.shape[0]
+    reach2 = (1.0 + delta) ** 2
+    u = 0.0
+    for i in range(n):
+        for j in range(i + 2, n):
+            dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 < reach2:
+                s = 1.0 - (np.sqrt(r2) - 1.0) / delta
+                u += f0 * delta / 3.0 * s * s * s
+    return u
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def contact_force(pos: np.ndarray, delta: float, f0: float, out: np.ndarray) -> None:
+    """Add ``F = −∇U_c`` (f0, (N, 3)) to ``out``: each pair within δ repelled by ``F0 (1 − g/δ)²`` along r̂_ij."""
+    n = pos.shape[0]
+    reach2 = (1.0 + delta) ** 2
+    for i in range(n):
+        for j in range(i + 2, n):
+            dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 < reach2:
+                r = np.sqrt(r2)
+                s = 1.0 - (r - 1.0) / delta
+                c = f0 * s * s / r
+                out[j, 0] += c * dx
+                out[j, 1] += c * dy
+                out[j, 2] += c * dz
+                out[i, 0] -= c * dx
+                out[i, 1] -= c * dy
+                out[i, 2] -= c * dz
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def contact_stiffness(pos: np.ndarray, delta: float, f0: float, kmat: np.ndarray) -> None:
+    """Add ``∂F_c/∂r = −∇∇U_c`` (3N, 3N) to ``kmat``; per pair ``∇∇U = U'' r̂r̂ + (U'/r)(I − r̂r̂)``,
+    ``U' = −F0 (1 − g/δ)²``, ``U'' = (2F0/δ)(1 − g/δ)``."""
+    n = pos.shape[0]
+    reach2 = (1.0 + delta) ** 2
+    hb = np.empty((3, 3))
+    d = np.empty(3)
+    for i in range(n):
+        for j in range(i + 2, n):
+            d[0], d[1], d[2] = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+            r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+            if r2 < reach2:
+                r = np.sqrt(r2)
+                s = 1.0 - (r - 1.0) / delta
+                du, ddu = -f0 * s * s, 2.0 * f0 / delta * s
+                for p in range(3):
+                    for q in range(3):
+                        rr = d[p] * d[q] / r2
+                        hb[p, q] = ddu * rr + du / r * ((1.0 if p == q else 0.0) - rr)
+                _add_block(kmat, i, i, hb, -1.0)
+                _add_block(kmat, j, j, hb, -1.0)
+                _add_block(kmat, i, j, hb, 1.0)
+                _add_block(kmat, j, i, hb, 1.0)
