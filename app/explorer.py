@@ -44,6 +44,8 @@ URL_PARAMETERS = ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "side_by_sid
 FRAME_MS = 40
 #: how far ahead of the shown time a run is computed while playing (s of play)
 LEAD_S = 2.0
+#: the traces get their new samples every this many frames (the beads every frame)
+TRACE_EVERY = 3
 
 
 class Explorer(pn.viewable.Viewer):
@@ -76,6 +78,7 @@ class Explorer(pn.viewable.Viewer):
         self._runs: list[Run | None] = [None, None]
         self._errors = ["", ""]
         self._shown = [0.0, 0.0]  # simulated time shown, per slot
+        self._traced = [0.0, 0.0]  # simulated time streamed to the traces, per slot
         self._flips_shown = [0, 0]
         self._closed = False
         self._applying_preset = False
@@ -133,7 +136,7 @@ class Explorer(pn.viewable.Viewer):
         self._runs, self._errors = runs, errors
         for run in old:
             runner.release(run, id(self))
-        self._shown, self._flips_shown = [0.0, 0.0], [0, 0]
+        self._shown, self._traced, self._flips_shown = [0.0, 0.0], [0.0, 0.0], [0, 0]
         with pn.io.hold():
             self.figures.set_model(self.N, self.A, self.walls, self.side_by_side, self.hydrodynamics)
             for slot, run in enumerate(runs):
@@ -247,7 +250,9 @@ class Explorer(pn.viewable.Viewer):
                     continue
                 shown = self._shown[slot]
                 run.want(id(self), shown + self.speed * LEAD_S, self.speed)
-                target = min(shown + self.speed * wall, run.time)
+                # at the chosen speed, or as fast as it is computed: smoothly, a chunk behind the computing
+                rate = min(self.speed, run.progress() or self.speed)
+                target = min(shown + rate * wall, run.time)
                 if target > shown:
                     moved = True
                     self._draw(slot, run, target)
@@ -269,10 +274,12 @@ class Explorer(pn.viewable.Viewer):
     def _draw(self, slot: int, run: Run, target: float) -> None:
         """Send the frame of ``slot`` at simulated time ``target``: beads, new trace samples, new flips."""
         fig = self.figures
-        t, zm, kappa = run.history(self._shown[slot], target)
         self._shown[slot] = target
-        if len(t):
-            fig.trace[slot].stream({"t": t, "z_m": zm, "kappa": kappa}, rollover=TRACE_LENGTH)
+        if self.frames_drawn % TRACE_EVERY == 0:  # each trace repaint costs the browser: a few a second
+            t, zm, kappa = run.history(self._traced[slot], target)
+            self._traced[slot] = target
+            if len(t):
+                fig.trace[slot].stream({"t": t, "z_m": zm, "kappa": kappa}, rollover=TRACE_LENGTH)
         ts, pos, flips = run.state(target)
         fig.show_beads(slot, pos)
         if len(flips) > self._flips_shown[slot]:
@@ -285,8 +292,8 @@ class Explorer(pn.viewable.Viewer):
                 {"t": t_f, "z_f": z_f, "z_tau": z_f, "inv_tau": inv_tau, "A": [run.model.A] * len(new)}
             )
             self._flips_shown[slot] = len(flips)
-        if self.frames_drawn % 6 == 0:
-            z_m = float(zm[-1]) if len(zm) else float(run.history(-math.inf, target)[1][-1])
+        if self.frames_drawn % (2 * TRACE_EVERY) == 0:
+            z_m = float(run.history(-math.inf, target)[1][-1])
             fig.star[slot].data = {"A": [run.model.A], "z": [min(max(z_m, 0.0), self.h / 2)]}
 
     # ------------------------------------------------------------------ readouts

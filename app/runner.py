@@ -18,6 +18,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections import deque
 
 import numpy as np
 
@@ -29,6 +30,38 @@ from fibersim.observables import curvature, distance_to_wall
 HISTORY_LENGTH = 8000
 #: computing seconds of one `Simulation.advance` call (a chunk ends on a clipped step: not too many)
 CHUNK_S = 0.1
+#: a watcher's wish holds this many seconds unless renewed (each frame renews it)
+WANT_S = 1.0
+
+
+class Turns:
+    """At most ``n`` chunks computing at once, first come first served: the computing is shared fairly between
+    the runs, and the event loop (drawing, HTTP) keeps a core of its own."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self._queue: deque = deque()
+        self._busy = 0
+        self._cond = threading.Condition()
+
+    def __enter__(self) -> None:
+        me = object()
+        with self._cond:
+            self._queue.append(me)
+            while self._queue[0] is not me or self._busy >= self.n:
+                self._cond.wait()
+            self._queue.popleft()
+            self._busy += 1
+            self._cond.notify_all()
+
+    def __exit__(self, *exc) -> None:
+        with self._cond:
+            self._busy -= 1
+            self._cond.notify_all()
+
+
+#: the computing turns of this process: one core fewer than the machine has (at least one)
+TURNS = Turns(max(1, (os.cpu_count() or 2) - 1))
 
 _warm_lock = threading.Lock()
 _warm = {"done": False, "seconds": None}
@@ -103,11 +136,12 @@ class Run:
         self.rate = 1000.0 * (10.0 / model.N) ** 2  # simulated time per computing second, learned
         self.dt_sample = 1.0
         self.watchers = 0
-        self._wants: dict[int, float] = {}  # watcher id -> simulated time it wants computed
+        self._wants: dict[int, tuple[float, float]] = {}  # watcher id -> (simulated time it wants, when asked)
         self._lock = threading.Lock()  # the history and the simulation's state
         self._wake = threading.Condition(self._lock)
         self._stopped = False
         self._thread: threading.Thread | None = None
+        self._progress: deque = deque(maxlen=64)  # (wall seconds, simulated time) at the end of each chunk
         pos = self.sim.positions
         self.t = np.array([self.sim.time])
         self.pos = pos[None].copy()
@@ -130,11 +164,22 @@ class Run:
         """Whether its thread runs."""
         return self._thread is not None and self._thread.is_alive()
 
+    def progress(self, window: float = 2.0) -> float | None:
+        """Simulated time computed per wall second over the last ``window`` seconds (None before two chunks)."""
+        with self._lock:
+            now = time.perf_counter()
+            recent = [p for p in self._progress if p[0] >= now - window] or list(self._progress)[-2:]
+        if len(recent) < 2 or recent[-1][0] <= recent[0][0]:
+            return None
+        return (recent[-1][1] - recent[0][1]) / (recent[-1][0] - recent[0][0])
+
     def want(self, watcher: int, until: float, speed: float) -> None:
         """``watcher`` wants the run computed up to ``until`` (t0), sampled for play at ``speed`` (t0/s)."""
         with self._wake:
-            self._wants[watcher] = until
-            self.dt_sample = max(self.dt_sample if len(self._wants) > 1 else 0.0, nice_step(speed / 60.0))
+            self._wants[watcher] = (until, time.perf_counter())
+            # about 60 samples per second of play, at the speed that play reaches (chosen, or as fast as computed)
+            dt = nice_step(min(speed, self.rate) / 60.0)
+            self.dt_sample = max(self.dt_sample, dt) if len(self._wants) > 1 else dt
             if self._thread is None and not self._stopped:
                 self._thread = threading.Thread(target=self._work, name=f"fibersim-run-{id(self):x}", daemon=True)
                 self._thread.start()
@@ -146,13 +191,14 @@ class Run:
             self._wants.pop(watcher, None)
 
     def _goal(self) -> float | None:
-        wanted = max(self._wants.values(), default=-math.inf)
+        fresh = time.perf_counter() - WANT_S  # a watcher that stopped asking (a closed page) wants nothing
+        wanted = max((until for until, at in self._wants.values() if at >= fresh), default=-math.inf)
         if self._stopped or self.done or wanted <= self.time:
             return None
-        return min(wanted, self.time + max(self.rate * CHUNK_S, 4.0 * self.sim.step_size, self.dt_sample))
+        return min(wanted, self.sim.time + max(self.rate * CHUNK_S, 4.0 * self.sim.step_size))
 
     def _work(self) -> None:
-        """The worker thread: advance in chunks while a watcher wants more, sleep otherwise."""
+        """The worker thread: advance in chunks, each in its turn (`TURNS`), while a watcher wants more."""
         while True:
             with self._wake:
                 while (goal := self._goal()) is None:
@@ -160,30 +206,38 @@ class Run:
                         return
                     self._wake.wait()
                 dt_sample = self.dt_sample
-            t0, c0 = self.sim.time, time.perf_counter()
-            try:
-                times, pos = self.sim.advance(goal, dt_sample)  # numba releases the lock meanwhile
-            except fs.SimulationError as exc:
-                times, pos = getattr(exc, "samples", (np.empty(0), np.empty((0, self.model.N, 3))))
-                times, pos = np.r_[times, exc.time], np.concatenate([pos, np.asarray(exc.positions)[None]])
-                self.error = exc
-            except Exception as exc:  # never die silently: the views show it
-                self.error = fs.SimulationError(f"{type(exc).__name__}: {exc}", self.sim.time, self.sim.positions)
-                times, pos = np.empty(0), np.empty((0, self.model.N, 3))
-            elapsed = time.perf_counter() - c0
-            if elapsed > 1e-3 and self.sim.time > t0:
-                self.rate = 0.5 * self.rate + 0.5 * (self.sim.time - t0) / elapsed
-            keep = times > self.t[-1]
-            times, pos = times[keep], pos[keep]
-            zm = np.atleast_1d(distance_to_wall(pos, self.model.h)).astype(float) if len(times) else np.empty(0)
-            kappa = np.nan_to_num(np.atleast_1d(curvature(pos)).astype(float)) if len(times) else np.empty(0)
-            with self._lock:
-                self.t, self.pos = np.r_[self.t, times], np.concatenate([self.pos, pos])
-                self.zm, self.kappa = np.r_[self.zm, zm], np.r_[self.kappa, kappa]
-                self.flips = list(self.sim.flips)
-                if len(self.t) > HISTORY_LENGTH:
-                    thin = np.r_[np.arange(0, len(self.t) - 1, 2), len(self.t) - 1]
-                    self.t, self.pos, self.zm, self.kappa = (a[thin] for a in (self.t, self.pos, self.zm, self.kappa))
+            with TURNS:
+                self._chunk(goal, dt_sample)
+
+    def _chunk(self, goal: float, dt_sample: float) -> None:
+        """Advance to ``goal`` (one `Simulation.advance` call) and append its samples to the history."""
+        t0, c0 = self.sim.time, time.perf_counter()
+        try:
+            times, pos = self.sim.advance(goal, dt_sample)  # numba releases the lock meanwhile
+        except fs.SimulationError as exc:
+            times, pos = getattr(exc, "samples", (np.empty(0), np.empty((0, self.model.N, 3))))
+            times, pos = np.r_[times, exc.time], np.concatenate([pos, np.asarray(exc.positions)[None]])
+            self.error = exc
+        except Exception as exc:  # never die silently: the views show it
+            self.error = fs.SimulationError(f"{type(exc).__name__}: {exc}", self.sim.time, self.sim.positions)
+            times, pos = np.empty(0), np.empty((0, self.model.N, 3))
+        elapsed = time.perf_counter() - c0
+        if elapsed > 1e-3 and self.sim.time > t0:
+            self.rate = 0.5 * self.rate + 0.5 * (self.sim.time - t0) / elapsed
+        if self.error is None and self.sim.time > (times[-1] if len(times) else self.t[-1]):
+            times, pos = np.r_[times, self.sim.time], np.concatenate([pos, self.sim.positions[None]])  # chunk end
+        keep = times > self.t[-1]
+        times, pos = times[keep], pos[keep]
+        zm = np.atleast_1d(distance_to_wall(pos, self.model.h)).astype(float) if len(times) else np.empty(0)
+        kappa = np.nan_to_num(np.atleast_1d(curvature(pos)).astype(float)) if len(times) else np.empty(0)
+        with self._lock:
+            self.t, self.pos = np.r_[self.t, times], np.concatenate([self.pos, pos])
+            self.zm, self.kappa = np.r_[self.zm, zm], np.r_[self.kappa, kappa]
+            self.flips = list(self.sim.flips)
+            self._progress.append((time.perf_counter(), self.time))
+            if len(self.t) > HISTORY_LENGTH:
+                thin = np.r_[np.arange(0, len(self.t) - 1, 2), len(self.t) - 1]
+                self.t, self.pos, self.zm, self.kappa = (a[thin] for a in (self.t, self.pos, self.zm, self.kappa))
 
     def history(self, t_from: float, t_to: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The samples with ``t_from < t ≤ t_to``: times, z_m, κ."""

@@ -3,7 +3,9 @@
 For each case (N, level), in one run on the same machine and load:
 
 * ``standalone``: `fibersim.Simulation.advance` alone in this process, in chunks of 0.1 s, for ``seconds``;
-* ``served``: ``panel serve app/app.py`` in a subprocess, one session in headless Chromium (Playwright) at
+* ``client`` and ``served``: ``panel serve app/app.py`` in a subprocess, one session at a time, first from a
+  Bokeh client (the browser's protocol, no rendering: the server has the CPU), then in headless Chromium
+  (Playwright, rendering on the same cores) at
   ``?N=…&hydrodynamics=…&speed=20000``: presses Play, reads the readout's ``t = …`` and frame counter
   ``seconds`` apart (after 2 s), and the server's CPU time meanwhile;
 * ``draw``: the explorer in-process on a Bokeh Document, CPU time of the thread that draws each frame
@@ -18,6 +20,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -64,14 +67,25 @@ def draw_cost(N: int = 20, frames: int = 60) -> dict:
     return {"median_ms": 1000 * float(np.median(cpu[5:])), "p90_ms": 1000 * float(np.percentile(cpu[5:], 90))}
 
 
-def _read(page, server) -> tuple[int, float, float, float]:
-    """Frames drawn and simulated time shown (the readout), server CPU seconds, wall seconds."""
-    c = server.cpu_times()
-    return int(text(page, ".fs-frames")), float(text(page, ".fs-time")), c.user + c.system, time.time()
+def _cpu(procs) -> float:
+    """CPU seconds of these processes so far (those that ended count 0)."""
+    total = 0.0
+    for p in procs:
+        try:
+            c = p.cpu_times()
+            total += c.user + c.system
+        except Exception:
+            pass
+    return total
+
+
+def _read(page, server, browser) -> tuple[int, float, float, float, float]:
+    """Frames drawn and simulated time shown (the readout), server and browser CPU seconds, wall seconds."""
+    return int(text(page, ".fs-frames")), float(text(page, ".fs-time")), _cpu([server]), _cpu(browser), time.time()
 
 
 def served(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
-    """Per case: simulated t0/s and frames/s shown in Chromium, server CPU ms per frame."""
+    """Per case: simulated t0/s and frames/s shown in Chromium, and the CPU (cores) of the server and Chromium."""
     import psutil
     from playwright.sync_api import sync_playwright
 
@@ -90,24 +104,59 @@ def served(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
                 page.wait_for_timeout(1500)
                 page.locator(".fs-play button").first.click()
                 page.wait_for_timeout(2000)
-                f0, t0, c0, w0 = (
-                    int(text(page, ".fs-frames")),
-                    float(text(page, ".fs-time")),
-                    server.cpu_times(),
-                    time.time(),
-                )
+                chromium = [c for c in psutil.Process().children(recursive=True) if "chrom" in c.name().lower()]
+                f0, t0, c0, b0, w0 = _read(page, server, chromium)
                 page.wait_for_timeout(seconds * 1000)
-                f1, t1, c1, w1 = (
-                    int(text(page, ".fs-frames")),
-                    float(text(page, ".fs-time")),
-                    server.cpu_times(),
-                    time.time(),
-                )
-                cpu = (c1.user + c1.system) - (c0.user + c0.system)
+                f1, t1, c1, b1, w1 = _read(page, server, chromium)
                 out.append({"N": N, "level": level, "fps": (f1 - f0) / (w1 - w0), "speed": (t1 - t0) / (w1 - w0),
-                            "server_cpu_ms_per_frame": 1000 * cpu / max(f1 - f0, 1)})  # fmt: skip
+                            "server_cores": (c1 - c0) / (w1 - w0), "browser_cores": (b1 - b0) / (w1 - w0)})  # fmt: skip
                 page.close()
             browser.close()
+    finally:
+        stop_server(proc)
+    return out
+
+
+def _readout(doc) -> tuple[int, float]:
+    """Frames drawn and simulated time shown, from the readout in a client's copy of the page."""
+    import re
+
+    for m in doc.models:
+        found = re.search(r'fs-time">([^<]*)<.*fs-frames">(\d+)<', str(getattr(m, "text", "") or ""), re.S)
+        if found:
+            return int(found.group(2)), float(found.group(1))
+    raise RuntimeError("no readout on the page")
+
+
+def client(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
+    """As `served`, with a Bokeh client (`bokeh.client.pull_session`: the browser's protocol) instead of Chromium,
+    so the server has the machine's CPU to itself; the client applies every frame in this process."""
+    import panel.models  # noqa: F401  (Panel's Bokeh models, for the client's copy of the page)
+    import psutil
+    from bokeh.client import pull_session
+    from bokeh.events import ButtonClick
+    from bokeh.models import Button
+
+    port = free_port()
+    proc = start_server(port)
+    server = psutil.Process(proc.pid)
+    out = []
+    try:
+        for N, level in cases:
+            args = {"N": str(N), "hydrodynamics": level, "speed": "20000", **{k: str(v) for k, v in START.items()}}
+            session = pull_session(url=f"http://127.0.0.1:{port}/app", arguments=args)
+            thread = threading.Thread(target=session._loop_until_closed, daemon=True)
+            thread.start()
+            play = next(m for m in session.document.models if isinstance(m, Button) and "fs-play" in m.css_classes)
+            session.document.callbacks.send_event(ButtonClick(play))
+            time.sleep(2.0)
+            (f0, t0), c0, w0 = _readout(session.document), _cpu([server]), time.time()
+            time.sleep(seconds)
+            (f1, t1), c1, w1 = _readout(session.document), _cpu([server]), time.time()
+            out.append({"N": N, "level": level, "fps": (f1 - f0) / (w1 - w0), "speed": (t1 - t0) / (w1 - w0),
+                        "server_cores": (c1 - c0) / (w1 - w0)})  # fmt: skip
+            session._connection.io_loop.add_callback(session.close)
+            thread.join(timeout=30)
     finally:
         stop_server(proc)
     return out
@@ -122,11 +171,17 @@ def main(argv=None) -> int:
     d = draw_cost()
     print(f"drawing at N = 20 (fts): CPU per frame median {d['median_ms']:.2f} ms, p90 {d['p90_ms']:.2f} ms")
     alone = {c: standalone(*c, args.seconds) for c in cases}
+    for r in client(cases, args.seconds):
+        a = alone[(r["N"], r["level"])]
+        print(
+            f"N = {r['N']:2d} {r['level']:4s}: served to a Bokeh client {r['speed']:7.0f} t0/s at {r['fps']:4.1f}"
+            f" frames/s (server {r['server_cores']:.2f} cores); standalone {a:7.0f} t0/s; ratio {r['speed'] / a:.2f}"
+        )
     for r in served(cases, args.seconds):
         a = alone[(r["N"], r["level"])]
         print(
-            f"N = {r['N']:2d} {r['level']:4s}: served {r['speed']:7.0f} t0/s at {r['fps']:4.1f} frames/s"
-            f" (server {r['server_cpu_ms_per_frame']:.1f} ms CPU/frame, physics included);"
+            f"N = {r['N']:2d} {r['level']:4s}: served to Chromium {r['speed']:7.0f} t0/s at {r['fps']:4.1f} frames/s"
+            f" (CPU: server {r['server_cores']:.2f} cores, physics included; Chromium {r['browser_cores']:.2f});"
             f" standalone {a:7.0f} t0/s; ratio {r['speed'] / a:.2f}"
         )
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")

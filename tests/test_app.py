@@ -122,7 +122,12 @@ def test_the_run_computes_in_its_own_thread_ahead_of_the_view(explorer):
     explorer.stop()
     t = run.time
     time.sleep(0.5)
-    assert run.time - t < 2 * explorer.speed * 2.5  # nobody wants more: it stops within its lead
+    assert run.time - t < explorer.speed * 2.5  # nobody wants more: it stops within its lead
+    run.want(id(explorer), 1e9, explorer.speed)  # a wish not renewed (a page closed without a word) ...
+    time.sleep(1.5)
+    t = run.time
+    time.sleep(1.0)
+    assert run.time == t  # ... expires
     explorer.close()
     assert not explorer.active and not run.alive
 
@@ -285,9 +290,9 @@ def test_netcdf_export(explorer):
 
 def test_history_and_traces_are_bounded():
     run = runner.acquire(fs.FiberModel(N=5))
-    run.want(1, 6000.0, 30.0)  # sampled every 0.5 t0: 12 000 samples
     deadline = time.time() + 60
     while run.time < 6000.0 and time.time() < deadline:
+        run.want(1, 6000.0, 30.0)  # sampled every 0.5 t0: 12 000 samples; a wish holds a second unless renewed
         time.sleep(0.1)
     runner.release(run, 1)
     assert run.time >= 6000.0 - 0.5 and not run.alive
@@ -343,13 +348,13 @@ def test_mode_estimate_uses_thresholds():
 
 
 def test_without_shipped_table(monkeypatch):
-    """The app works without fibersim.planes_data: no z_c curves, and it says so."""
+    """The app works without fibersim.planes.shipped: no z_c curves, and it says so."""
     import importlib
 
     real = importlib.import_module
 
     def fake(name, *a, **k):
-        if name == "fibersim.planes_data":
+        if name == "fibersim.planes.shipped":
             raise ImportError("missing")
         return real(name, *a, **k)
 

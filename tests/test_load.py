@@ -232,10 +232,17 @@ class Client:
 def load(tmp_path_factory):
     """Serve, open the sessions, play for LOAD_S seconds while measuring, close them; return the record."""
     pytest.importorskip("panel")
-    import panel.models  # noqa: F401  (registers Panel's Bokeh models for the client side)
-    import psutil  # noqa: F401
+    pytest.importorskip("psutil")
+    return measure(tmp_path_factory.mktemp("load"), FIBERS[:N_SESSIONS], LOAD_S)
 
-    server = Server(tmp_path_factory.mktemp("load"))
+
+def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
+    """Serve, open a session per fiber (URL arguments), play for ``seconds`` while measuring, close them; the record
+    (also used by benchmarks/app_classroom.py)."""
+    import panel.models  # noqa: F401  (registers Panel's Bokeh models for the client side)
+
+    LOAD_S = seconds
+    server = Server(tmp)
     rec: dict = {"latency": [], "rss": [], "changes": [], "probes": []}
     rec["log_tail"] = lambda: (server.tmp / "server.log").read_text(errors="replace")[-4000:]
     clients: list[Client] = []
@@ -243,7 +250,7 @@ def load(tmp_path_factory):
         rec["baseline"] = server.probe()
         rec["rss0"] = server.ps.memory_info().rss
         t_open = time.perf_counter()
-        for args in FIBERS[:N_SESSIONS]:
+        for args in fibers:
             clients.append(Client(f"{server.url}/app", args))
         rec["open_s"] = time.perf_counter() - t_open
         for c in clients:
@@ -287,7 +294,7 @@ def load(tmp_path_factory):
             time.sleep(1.0)
         rec["after"] = after
         rec["cpu_after"] = server.ps.cpu_percent(interval=5.0)
-        yield rec
+        return rec
     finally:
         for c in clients:
             if c.thread.is_alive():
@@ -307,6 +314,7 @@ def load(tmp_path_factory):
             "after_close": rec.get("after", [])[-1:],
             "cpu_after": rec.get("cpu_after"),
         }  # fmt: skip
+        rec["summary"] = summary
         print("\nload summary:", json.dumps(summary, default=str))
 
 

@@ -1,0 +1,79 @@
+"""A classroom on one server: 30 viewers of the served app, each playing a fiber (docs/app.md quotes its output).
+
+``panel serve app/app.py`` (one process) and 30 Bokeh client sessions (`bokeh.client`, a websocket each, the
+browser's protocol; the frames are counted, not rendered), made and measured by ``tests/test_load.py``'s
+`measure`: each session opens the app with its URL arguments and presses Play; meanwhile a separate process
+times HTTP requests every 0.25 s and the server's memory is sampled; then the sessions close and a probe in
+the server counts what is left (run threads, explorers, periodic callbacks, sessions). 24 different fibers
+(N = 5–30, fts, some side by side) and 6 that repeat one of them (computed once, watched twice).
+
+    .venv/bin/python benchmarks/app_classroom.py             # 30 viewers, 60 s
+    .venv/bin/python benchmarks/app_classroom.py --viewers 8 --seconds 30
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from test_load import measure  # noqa: E402
+
+
+def fibers(n: int) -> list[dict[str, str]]:
+    """``n`` viewers' URL arguments: distinct fibers, and every fifth viewer repeats the one before."""
+    out: list[dict[str, str]] = []
+    for i in range(n):
+        if i % 5 == 4:
+            out.append(dict(out[-1]))
+            continue
+        f = {"N": str(5 + (3 * i) % 26), "A": f"{0.05 + 0.1 * (i % 7):.2f}", "z0": f"{12 + i % 9}", "speed": "5000"}
+        if i % 6 == 3:
+            f["side_by_side"] = "true"
+        out.append(f)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--viewers", type=int, default=30)
+    ap.add_argument("--seconds", type=float, default=60.0)
+    args = ap.parse_args(argv)
+    viewers = fibers(args.viewers)
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = measure(Path(tmp), viewers, args.seconds)
+    t_end, last = rec["changes"][-1]
+    t_mid, mid = next((t, c) for t, c in reversed(rec["changes"]) if t < args.seconds / 2)
+    fps = [(b - a) / (t_end - t_mid) for a, b in zip(mid, last, strict=True)]  # the second half of the load
+    lat = np.sort([x for x in rec["latency"] if np.isfinite(x)])
+    rss = [r / 2**20 for t, r in rec["rss"] if t >= args.seconds / 3]
+    after = rec["after"][-1][1]
+    keys = {(f["N"], f["A"], f["z0"], slot) for f in viewers for slot in range(2 if f.get("side_by_side") else 1)}
+    opened = rec["open_s"]
+    print(f"{len(viewers)} viewers, {len(keys)} distinct runs, {args.seconds:.0f} s of play, opened in {opened:.1f} s")
+    print(f"frames/s per viewer, second half: min {min(fps):.1f}, median {np.median(fps):.1f}, max {max(fps):.1f}")
+    print(
+        f"HTTP GET / every 0.25 s: {len(lat)} requests, {len(rec['latency']) - len(lat)} failed, median"
+        f" {1e3 * np.median(lat):.0f} ms, p99 {1e3 * np.percentile(lat, 99):.0f} ms, max {1e3 * lat[-1]:.0f} ms"
+    )
+    print(f"server RSS over the last two thirds: {rss[0]:.0f} → {rss[-1]:.0f} MiB (peak {max(rss):.0f})")
+    mid_probe = rec["probes"][0][1]
+    print(f"run threads while playing: {len(mid_probe['threads'])} (one per distinct run)")
+    print(
+        f"after closing ({rec['after'][-1][0]:.0f} s): threads {after['threads']}, explorers {after['explorers']},"
+        f" active {after['active']}, callbacks {after['callbacks']}, sessions {len(after['sessions'])};"
+        f" idle server CPU {rec['cpu_after']:.0f} %"
+    )
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
