@@ -14,7 +14,7 @@ from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d, Span
 from bokeh.plotting import figure
 
 from fibersim.observables import jeffery_frequency, poiseuille_shear_rate
-from fibersim.reference import paper_points_n10
+from fibersim.planes.reference import paper_points_n10
 
 from . import tables
 

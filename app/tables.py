@@ -1,6 +1,6 @@
 """What the app knows from fibersim's data: shipped accumulation planes, mode thresholds, the paper's points.
 
-The shipped table (``fibersim.planes_data.load_planes()``, from ``fibersim/data/planes.csv``)
+The shipped table (``fibersim.planes.shipped.load_planes()``, from ``fibersim/data/planes.csv``)
 is optional: without it the app draws no z_c curves and says so. It is read
 again whenever the file changes, so a table that appears while the server
 runs is picked up by the next session or reset.
@@ -13,7 +13,7 @@ import math
 import threading
 from dataclasses import dataclass, field
 
-from fibersim.reference import PAPER_GAMMA0, PAPER_GAMMA1, PAPER_ZC_N10_WALLS
+from fibersim.planes.reference import PAPER_GAMMA0, PAPER_GAMMA1, PAPER_ZC_N10_WALLS
 
 _lock = threading.Lock()
 _cache: dict = {"key": None, "value": None}
@@ -97,15 +97,15 @@ def load() -> Planes:
             return _cache["value"]
         planes = Planes()
         try:
-            mod = importlib.import_module("fibersim.planes_data")
+            mod = importlib.import_module("fibersim.planes.shipped")
         except ImportError:
             mod = None
-            planes.message = "no shipped table of accumulation planes (fibersim.planes_data is missing)"
+            planes.message = "no shipped table of accumulation planes (fibersim.planes.shipped is missing)"
         if mod is not None:
             g0, g1 = getattr(mod, "GAMMA0", None), getattr(mod, "GAMMA1", None)
             if _finite(g0) and _finite(g1):
                 planes.gamma0, planes.gamma1 = float(g0), float(g1)
-                planes.gamma_source = "measured (fibersim.planes_data)"
+                planes.gamma_source = "measured (fibersim.planes.shipped)"
             try:
                 df = mod.load_planes()
                 missing = [c for c in planes.columns if c not in df.columns]

@@ -6,7 +6,7 @@ of a Stokeslet above a no-slip wall at z = 0 with sympy,
 applies both Faxén operators ``(1 + a²∇x²/6)(1 + a²∇y²/6)`` symbolically
 (with ``h = y_3`` varying under ∇y), and compares the result at random pairs
 with ``reference_numpy.blake_correction`` (closed form derived by hand) and
-with the kernel ``fibersim.rpy.wall_pair_correction``.
+with the kernel ``fibersim.hydro.rpy.wall_pair_correction``.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from fibersim.rpy import wall_pair_correction
+from fibersim.hydro.rpy import wall_pair_correction
 
 from . import reference_numpy as ref
 

@@ -1,7 +1,7 @@
 """``parallel=True`` variants of the matrix builders, to measure whether threads pay (benchmark d).
 
-Copies of ``fibersim.rpy.translational_mobility`` and
-``fibersim.stresslets.stresslet_matrices`` with the outer loop over beads
+Copies of ``fibersim.hydro.rpy.translational_mobility`` and
+``fibersim.hydro.stresslets.stresslet_matrices`` with the outer loop over beads
 turned into a ``prange`` (each thread fills whole block rows, so every pair is
 evaluated twice instead of once), and a ``bead_velocity`` that uses them with
 exactly the core's algebra. The pair kernels themselves are the core's.
@@ -13,8 +13,8 @@ import numba as nb
 import numpy as np
 
 from fibersim.flow import bead_ambient_strain, bead_free_stream
-from fibersim.rpy import rpy_pair, wall_pair_correction, wall_self_correction
-from fibersim.stresslets import ES_SELF, cholesky_solve, stresslet_pair
+from fibersim.hydro.rpy import rpy_pair, wall_pair_correction, wall_self_correction
+from fibersim.hydro.stresslets import ES_SELF, cholesky_solve, stresslet_pair
 from fibersim.units import MU0
 
 
@@ -72,7 +72,7 @@ def stresslet_matrices_par(pos: np.ndarray) -> tuple:
 def bead_velocity_par(
     pos: np.ndarray, force: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray
 ) -> np.ndarray:
-    """``fibersim.velocity.bead_velocity`` (levels 1, 2) with the parallel matrix builders."""
+    """``fibersim.hydro.velocity.bead_velocity`` (levels 1, 2) with the parallel matrix builders."""
     n = pos.shape[0]
     f = force.reshape(3 * n)
     m = translational_mobility_par(pos, walls, h)

@@ -1,6 +1,6 @@
 """Cost of each hydrodynamic level, measured in one process so the ratios mean something (docs/performance.md).
 
-Per velocity evaluation (the level's kernel in `fibersim.velocity.VELOCITY_AT_LEVEL`; N = 10, walls, a
+Per velocity evaluation (the level's kernel in `fibersim.hydro.velocity.VELOCITY_AT_LEVEL`; N = 10, walls, a
 fiber after 100 t0 of A = 0.5 from z0 = 8) and per simulated time unit (`Simulation.advance` over
 ``--t0`` t0 from that state), the levels interleaved round by round. Usage::
 

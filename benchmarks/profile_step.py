@@ -21,9 +21,9 @@ import numpy as np
 
 from fibersim import integrate as ig
 from fibersim.forces import elastic_force, elastic_stiffness
-from fibersim.rpy import translational_mobility
-from fibersim.stresslets import cholesky_solve, stresslet_matrices
-from fibersim.velocity import mobility_and_ambient
+from fibersim.hydro.rpy import translational_mobility
+from fibersim.hydro.stresslets import cholesky_solve, stresslet_matrices
+from fibersim.hydro.velocity import mobility_and_ambient
 
 from .timing import best_times
 

@@ -27,7 +27,7 @@ Contents
 * ``stresslet_couplings``: M^US, M^EF, M^ES of docs/derivations/fts-couplings.md, assembled as
   Cartesian tensors and projected on the orthonormal 5-basis; for r < 2a either
   the consistent overlap forms (docs/derivations/fts_overlap.md, ``overlap="consistent"``)
-  or the continuation from contact used by ``fibersim/stresslets.py`` today
+  or the continuation from contact used by ``fibersim/hydro/stresslets.py`` today
   (``overlap="contact"``: even M^ES coefficients held at contact, odd M^US
   and M^EF ones scaled by r/2a).
 * ``velocity``: ``U = v0 + (a²/6)∇²v0 + M^UF F (+ M^US S)`` with the stresslets
@@ -178,7 +178,7 @@ def _coupling_coefficients(r: np.ndarray, overlap: str) -> dict:
             "d3": -3.0 * q3 * (128.0 - 80.0 * rho + 5.0 * rho**3) / 2560.0,
             "d4": -3.0 * q3 * rho * (8.0 - rho * rho) / 1024.0,
         }
-    elif overlap == "contact":  # fibersim/stresslets.py as of commit 59385b1
+    elif overlap == "contact":  # fibersim/hydro/stresslets.py as of commit 59385b1
         contact = _coupling_coefficients(np.full_like(r, 2.0 * A), "consistent")
         s = r / (2.0 * A)
         near = {k: v * s if k[0] in "cg" else v for k, v in contact.items()}

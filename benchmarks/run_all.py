@@ -42,7 +42,7 @@ import numpy as np  # noqa: E402
 import fibersim as fs  # noqa: E402
 from fibersim import integrate as ig  # noqa: E402
 from fibersim.flow import poiseuille  # noqa: E402
-from fibersim.velocity import bead_velocity  # noqa: E402
+from fibersim.hydro.velocity import bead_velocity  # noqa: E402
 
 from . import reference_numpy as ref  # noqa: E402
 from .kernels_parallel import bead_velocity_par, stresslet_matrices_par, translational_mobility_par  # noqa: E402
@@ -287,8 +287,8 @@ def bench_profile(quick: bool) -> dict:
 
 def bench_parallel(quick: bool) -> dict:
     """Serial core builders vs ``prange`` copies on 1 and on all numba threads; the fts velocity likewise."""
-    from fibersim.rpy import translational_mobility
-    from fibersim.stresslets import stresslet_matrices
+    from fibersim.hydro.rpy import translational_mobility
+    from fibersim.hydro.stresslets import stresslet_matrices
 
     rows = []
     budget = 0.02 if quick else 0.05
@@ -352,7 +352,7 @@ def _threading_layer() -> str:
 
 _BLAS_SNIPPET = """
 import time, numpy as np
-from fibersim.velocity import bead_velocity
+from fibersim.hydro.velocity import bead_velocity
 from fibersim.flow import poiseuille
 from benchmarks.profile_step import test_state
 flow = poiseuille(50.0).coefficients

@@ -16,7 +16,7 @@ import time
 
 import fibersim as fs
 from benchmarks.timing import bent_fiber_state, best_time
-from fibersim import stokesian as st
+from fibersim.hydro import stokesian as st
 
 
 def best_ms(fn, *args) -> float:

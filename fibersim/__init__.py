@@ -18,7 +18,7 @@ ensure_fresh_numba_cache()
 from .designer import design
 from .flow import QuadraticFlow, poiseuille, simple_shear
 from .model import FiberModel, ParameterError
-from .planes import accumulation_planes
+from .planes.finder import accumulation_planes
 from .simulation import (
     BeadOverlap,
     Flip,

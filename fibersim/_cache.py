@@ -1,7 +1,7 @@
 """Keep numba's on-disk cache consistent with the package's sources.
 
 numba keys each cached kernel on its own source file only, so a kernel that
-calls into another module (velocity.py → stresslets.py, or a constant of
+calls into another module (hydro/velocity.py → hydro/stresslets.py, or a constant of
 units.py) keeps old compiled code when only the callee changes. At import we
 hash what compiled code can reach: every module of the package (subpackages
 included) that imports numba, the package modules those import, transitively

@@ -148,7 +148,8 @@ def _planes_kwargs(model) -> dict:
 
 
 def _cmd_zc(args: argparse.Namespace) -> int:
-    from .planes import accumulation_planes, get_budget
+    from .planes.finder import accumulation_planes
+    from .planes.runs import get_budget
 
     model = model_from_args(args, z0=args.h / 4 if hasattr(args, "h") else 12.5).validate()
     budget = get_budget(args.budget).with_map_flips(args.map_flips)
@@ -174,9 +175,9 @@ def _cmd_zc(args: argparse.Namespace) -> int:
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
-    from .planes import get_budget
-    from .sweeps import make_cells, run_table
-    from .tables import paper_layout, read_csv, to_markdown
+    from .planes.runs import get_budget
+    from .planes.sweeps import make_cells, run_table
+    from .planes.tables import paper_layout, read_csv, to_markdown
 
     walls = [True, False] if args.both else [not args.no_walls]
     cells = make_cells(args.N, args.A, walls, args.hydro)

@@ -77,7 +77,7 @@ _FAXEN = BEAD_RADIUS * BEAD_RADIUS / 6.0
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def bead_ambient_strain(pos: np.ndarray, flow: np.ndarray) -> np.ndarray:
-    """E∞ at each bead (5N,) in the 5-basis of `fibersim.stresslets`: only the xz component γ̇/√2."""
+    """E∞ at each bead (5N,) in the 5-basis of `fibersim.hydro.stresslets`: only the xz component γ̇/√2."""
     n = pos.shape[0]
     e = np.zeros(5 * n)
     for i in range(n):

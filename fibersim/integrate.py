@@ -33,7 +33,7 @@ import numpy as np
 from .forces import elastic_force, elastic_stiffness
 from .levels import LEVELS, Level
 from .units import BEAD_RADIUS
-from .velocity import bead_velocity, mobility_and_ambient
+from .hydro.velocity import bead_velocity, mobility_and_ambient
 
 # ROS34PW2 (Rang & Angermann, BIT 45, 761, 2005), untransformed coefficients.
 GAMMA = 0.435866521508459

@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 import fibersim as fs
+from fibersim.hydro.velocity import mobility_and_ambient
 from fibersim.units import HYDRO_CODE
-from fibersim.velocity import mobility_and_ambient
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import multiblob_reference as mb  # noqa: E402

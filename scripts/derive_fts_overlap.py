@@ -34,7 +34,7 @@ What it does (see docs/derivations/fts_overlap.md for the write-up):
    the known RPY overlap tensor; continuity of values and first derivatives
    at r = 2a (second derivatives jump); r -> 0 limits; the full Cartesian
    tensors at random directions against the tensor structure and against
-   fibersim/_fts_pair_reference.py; an independent numerical evaluation of
+   tests/references/fts_pair.py; an independent numerical evaluation of
    the Fourier integrals (spherical-Bessel quadrature) at several r; the
    sheet's two-sphere closed forms; positive definiteness of the grand
    matrix and of the effective translational mobility.
@@ -53,7 +53,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 T0 = time.time()
 
 # the reference module, loaded by path (does not import the fibersim package)
-_spec = importlib.util.spec_from_file_location("_fts_pair_reference", ROOT / "fibersim" / "_fts_pair_reference.py")
+_spec = importlib.util.spec_from_file_location("fts_pair", ROOT / "tests" / "references" / "fts_pair.py")
 ref = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ref)
 
@@ -243,7 +243,7 @@ for k in KEYS:
 # ---------------------------------------------------------------------------
 # 3. numerical checks of structure and of the reference module
 # ---------------------------------------------------------------------------
-print("\n== 3. full tensors at random directions vs fibersim/_fts_pair_reference.py ==")
+print("\n== 3. full tensors at random directions vs tests/references/fts_pair.py ==")
 A_NUM, ETA_NUM = 0.5, 1.0 / np.pi  # the project units (keep the formulas general)
 rng = np.random.default_rng(20240611)
 LAMB = {}

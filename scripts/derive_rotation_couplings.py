@@ -5,7 +5,7 @@ Run:  .venv/bin/python scripts/derive_rotation_couplings.py      (well under 2 m
 
 Extends scripts/derive_fts_overlap.py (docs/derivations/fts_overlap.md) from F, S / U, E to
 the torque T and angular velocity Omega. Write-up: docs/derivations/rotation_couplings.md;
-reference implementation: fibersim/_fts_pair_reference.py (rotation_blocks,
+reference implementation: tests/references/fts_pair.py (rotation_blocks,
 grand_matrix_11).
 
 Definitions (equal spheres, radius a, viscosity eta, r_vec = r_i - r_j, e = r_vec/r):
@@ -49,7 +49,7 @@ from scipy.special import spherical_jn
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 T0 = time.time()
-_spec = importlib.util.spec_from_file_location("_fts_pair_reference", ROOT / "fibersim" / "_fts_pair_reference.py")
+_spec = importlib.util.spec_from_file_location("fts_pair", ROOT / "tests" / "references" / "fts_pair.py")
 ref = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ref)
 

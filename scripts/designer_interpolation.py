@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from fibersim.designer import lookup
+from fibersim.planes.shipped import load_planes
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "data" / "designer_interpolation_error.json"
 HELD_OUT_A = (0.0612, 0.1732, 0.2236, 0.6708, 1.2247, 2.4495)  # geometric midpoints of shipped N = 10 intervals
@@ -32,7 +33,7 @@ HELD_OUT_A = (0.0612, 0.1732, 0.2236, 0.6708, 1.2247, 2.4495)  # geometric midpo
 def leave_one_out(level: str) -> dict:
     """Per (N, walls): the cells predicted from their neighbours and the errors |Δz_c|."""
     out = {}
-    df = lookup.load_planes()
+    df = load_planes()
     for (N, walls), _ in df.groupby(["N", "walls"]):
         cells = lookup.table_cells(int(N), bool(walls), level)
         As = sorted(cells)

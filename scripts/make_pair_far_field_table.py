@@ -2,9 +2,9 @@
 """Generate fibersim/data/pair_far_field_chebyshev.txt: the two-sphere far-field resistance as 22 scalars.
 
 The `sd` level subtracts, for every close pair, the inverse of the pair's own free-space far-field grand
-mobility, R_2B,∞ (`fibersim.stokesian.sd_resistance`). By rotation invariance that 22 × 22 matrix is the
+mobility, R_2B,∞ (`fibersim.hydro.stokesian.sd_resistance`). By rotation invariance that 22 × 22 matrix is the
 same tensor form as the exact two-sphere resistance, fixed by the 22 scalar functions of Jeffrey & Onishi
-(X^A_11, X^A_12, Y^A_11, …, Z^M_12, in the order and normalisation of `fibersim.lubrication`) of the
+(X^A_11, X^A_12, Y^A_11, …, Z^M_12, in the order and normalisation of `fibersim.hydro.lubrication`) of the
 distance alone. This script
 
 1. computes R_2B,∞ at Chebyshev nodes of r ∈ [2a, 6a] (contact to the end of the lubrication switch-off),
@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
-from fibersim import pair_lubrication as plub
-from fibersim import stokesian
+from fibersim.hydro import pair_lubrication as plub
+from fibersim.hydro import stokesian
 from fibersim.units import BEAD_RADIUS, VISCOSITY
 
 OUT = Path(__file__).resolve().parents[1] / "fibersim" / "data" / "pair_far_field_chebyshev.txt"
@@ -92,7 +92,7 @@ def main() -> None:
         raise SystemExit("the table is not accurate enough: raise --degree")
     header = (
         "Chebyshev coefficients of the 22 two-sphere far-field resistance scalars (rows, order of "
-        f"fibersim.lubrication) on r in [{lo}, {hi}] (x = 2 (r - {lo}) / {hi - lo} - 1); "
+        f"fibersim.hydro.lubrication) on r in [{lo}, {hi}] (x = 2 (r - {lo}) / {hi - lo} - 1); "
         f"scripts/make_pair_far_field_table.py --degree {args.degree}; max error {worst:.1e}"
     )
     np.savetxt(OUT, coef, header=header)

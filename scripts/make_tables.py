@@ -23,9 +23,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fibersim.planes import BUDGETS, estimate_thresholds  # noqa: E402
-from fibersim.sweeps import Cell, TableStore, atomic_write_text, run_table  # noqa: E402
-from fibersim.tables import assign_modes, read_csv, results_to_frame, to_csv  # noqa: E402
+from fibersim.files import atomic_write_text  # noqa: E402
+from fibersim.planes.results import estimate_thresholds  # noqa: E402
+from fibersim.planes.runs import BUDGETS  # noqa: E402
+from fibersim.planes.sweeps import Cell, TableStore, run_table  # noqa: E402
+from fibersim.planes.tables import assign_modes, read_csv, results_to_frame, to_csv  # noqa: E402
 
 DATA = ROOT / "fibersim" / "data"
 OUT = DATA / "planes.csv"
@@ -141,7 +143,7 @@ def report() -> str:
 
     import pandas as pd
 
-    from fibersim.tables import compare_with_paper, paper_layout, to_markdown
+    from fibersim.planes.tables import compare_with_paper, paper_layout, to_markdown
 
     df = read_csv(OUT)
     store = TableStore(OUT, CELLS)

@@ -1,12 +1,12 @@
 """A many-body reference beyond the force–torque–stresslet far field: rigid multiblob beads.
 
 Each bead of radius a is a rigid shell of ``n_blobs`` small blobs (icosahedral: 12, 42, 162) whose
-pairwise RPY / Rotne–Prager–Blake mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the
+pairwise RPY / Rotne–Prager–Blake mobility (`fibersim.hydro.rpy`, rescaled to the blob radius) resolves the
 bead's higher multipoles and their many-body reflections, walls included, to the shell's resolution
 (Usabiaga et al., "Hydrodynamics of suspensions of passive and active rigid particles: a rigid multiblob
 approach", CAMCoS 11, 217, 2016). The shell is calibrated so a lone bead has the exact translational
 mobility 1/(6πηa); the keys "12s" (the level `mbsd`'s shell) and "42s" are fitted to the sphere's translational
-and stresslet resistances instead (`fibersim.multiblob.fit_sphere_shell`).
+and stresslet resistances instead (`fibersim.hydro.multiblob.fit_sphere_shell`).
 
 Combined with the `sd` level (``MB-SD``): the `sd` resistance plus the shells' *irreducible many-body*
 part minus the FTS far field's,
@@ -14,7 +14,7 @@ part minus the FTS far field's,
     R_MB-SD = R_SD + (R_mb − R_ff) − Σ_i [R_1,mb(z_i) − R_1,ff(z_i)]
                    − Σ_all pairs [(R_2,mb − R_1,mb²) − (R_2,ff − R_1,exact²)]
 
-with R_ff the FTS far-field resistance (J G⁻¹ J of `fibersim.stokesian`, all wall images), R_1(z) a lone
+with R_ff the FTS far-field resistance (J G⁻¹ J of `fibersim.hydro.stokesian`, all wall images), R_1(z) a lone
 bead with the walls, R_2 − R_1² a free pair's resistance minus its two lone beads'. Every one-body (bead and
 walls) and free two-body term stays `sd`'s (exact near contact, FTS far field beyond), so the change is
 the many-body part only — three beads and more, a pair with a wall — resolved by the shells instead of
@@ -46,10 +46,10 @@ import numpy as np
 import scipy.linalg as sla
 
 import fibersim as fs
-from fibersim import multiblob as mbl
-from fibersim import stokesian as sdm
 from fibersim.flow import bead_ambient_strain, bead_free_stream
-from fibersim.rpy import translational_mobility
+from fibersim.hydro import multiblob as mbl
+from fibersim.hydro import stokesian as sdm
+from fibersim.hydro.rpy import translational_mobility
 from fibersim.units import BEAD_RADIUS, VISCOSITY
 
 A = BEAD_RADIUS
@@ -61,7 +61,7 @@ A = BEAD_RADIUS
 def blob_mobility(blobs: np.ndarray, a_blob: float, walls: bool, h: float) -> np.ndarray:
     """RPY (+ both walls' Rotne–Prager–Blake) mobility (3B, 3B) of blobs of radius a_blob at (B, 3).
 
-    `fibersim.rpy` is written for radius a; the mobility is homogeneous of degree −1 in lengths, so
+    `fibersim.hydro.rpy` is written for radius a; the mobility is homogeneous of degree −1 in lengths, so
     M(r; a_b) = (a / a_b) M(r a / a_b; a).
     """
     s = A / a_blob
@@ -76,9 +76,9 @@ FITTED_42 = "42s"
 
 @cache
 def blob_shell(key: int | str) -> tuple[np.ndarray, float]:
-    """Blob offsets and radius of a shell key: 12, 42, 162, 642 the touching shells (`fibersim.multiblob.shell`,
+    """Blob offsets and radius of a shell key: 12, 42, 162, 642 the touching shells (`fibersim.hydro.multiblob.shell`,
     translation exact), "12s" the level's sphere-fitted 12 blobs and "42s" the fitted 42 blobs (translation and
-    stresslet exact, `fibersim.multiblob.fit_sphere_shell`)."""
+    stresslet exact, `fibersim.hydro.multiblob.fit_sphere_shell`)."""
     if key == FITTED:
         return mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS
     if key == FITTED_42:
@@ -93,7 +93,7 @@ def shell_key(text: str) -> int | str:
 
 @cache
 def _rigid_maps(n_blobs: int | str) -> tuple[np.ndarray, np.ndarray]:
-    """For one bead's shell: K (3B, 6) and P (3B, 5) (`fibersim.multiblob.rigid_maps`)."""
+    """For one bead's shell: K (3B, 6) and P (3B, 5) (`fibersim.hydro.multiblob.rigid_maps`)."""
     return mbl.rigid_maps(blob_shell(n_blobs)[0])
 
 
@@ -115,7 +115,7 @@ def multiblob_resistance(pos: np.ndarray, n_blobs: int, walls: bool, h: float) -
 
 
 def _vv_ve(res11: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(U, Ω) rows of a bead-major 11N resistance (Jeffrey–Onishi convention, as `fibersim.stokesian`)."""
+    """(U, Ω) rows of a bead-major 11N resistance (Jeffrey–Onishi convention, as `fibersim.hydro.stokesian`)."""
     n = res11.shape[0] // 11
     vi = np.array([11 * i + k for i in range(n) for k in range(6)])
     ei = np.array([11 * i + 6 + k for i in range(n) for k in range(5)])
@@ -123,7 +123,7 @@ def _vv_ve(res11: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def far_field_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
-    """The FTS far-field resistance J G⁻¹ J (11N, 11N) of `fibersim.stokesian`."""
+    """The FTS far-field resistance J G⁻¹ J (11N, 11N) of `fibersim.hydro.stokesian`."""
     r = np.linalg.inv(sdm.grand_mobility(np.ascontiguousarray(pos), walls, h))
     sdm._flip_strain(r)
     return r
@@ -409,7 +409,7 @@ def _run_label(name: str) -> str:
 
 def summary(path: str) -> str:
     """Markdown rows: per drift run, the `sd` plane it starts from, the MB-SD plane fitted, the paper's."""
-    from fibersim.reference import PAPER_ZC_N10_WALLS
+    from fibersim.planes.reference import PAPER_ZC_N10_WALLS
 
     found = []
     rows = [

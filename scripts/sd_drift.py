@@ -23,7 +23,7 @@ from fibersim.observables import drift_per_flip
 
 def summary(path: str, tag: str) -> str:
     """Markdown rows: per A (and plane), the two heights bracketing a sign change of the drift and its zero."""
-    from fibersim.reference import PAPER_ZC_N10_WALLS
+    from fibersim.planes.reference import PAPER_ZC_N10_WALLS
 
     runs: dict[float, list[tuple[float, float]]] = {}
     for line in open(path):

@@ -17,7 +17,7 @@ import pytest
 import fibersim as fs
 from fibersim import integrate as ig
 from fibersim.cli import main
-from fibersim.plane_runs import get_budget
+from fibersim.planes.runs import get_budget
 
 pytestmark = pytest.mark.timeout(300)
 

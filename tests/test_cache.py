@@ -85,6 +85,7 @@ def test_an_edit_makes_the_cache_stale_only_where_compiled_code_reaches(pkg, rel
 
 def test_the_real_package_hashes_its_kernels_not_its_drivers():
     names = set(_names(_cache.kernel_sources(), _cache._PKG))
-    assert {"velocity.py", "integrate.py", "stokesian.py", "levels.py", "units.py", "flow.py"} <= names
-    assert not names & {"cli.py", "simulation.py", "planes.py", "model.py", "__init__.py"}
-    assert not any(n.startswith("designer/") for n in names)
+    kernels = {"hydro/velocity.py", "hydro/stokesian.py", "hydro/_wall_image_kernel.py", "hydro/multiblob.py"}
+    assert kernels | {"integrate.py", "levels.py", "units.py", "flow.py"} <= names
+    assert not names & {"cli.py", "simulation.py", "model.py", "__init__.py"}
+    assert not any(n.startswith(("designer/", "planes/")) for n in names)

@@ -13,8 +13,8 @@ from fibersim.cli import main as cli_main
 from fibersim.designer import PRESET_CHANNELS, PRESETS, Channel, DesignError, Fiber, design, lookup, migration
 from fibersim.designer.core import warnings_for
 from fibersim.designer.units import L0, length_of_beads, reduce, to_physical
-from fibersim.planes import SyntheticMap
-from fibersim.planes_data import load_planes
+from fibersim.planes.runs import SyntheticMap
+from fibersim.planes.shipped import load_planes
 
 ROOT = Path(__file__).resolve().parents[1]
 D, ETA, H = 10e-6, 1.41, 500e-6  # a 10 µm fiber in glycerol, 500 µm channel: h = 50

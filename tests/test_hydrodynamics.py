@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from fibersim.flow import QuadraticFlow, poiseuille
-from fibersim.lubrication import STRAIN_BASIS
-from fibersim.rpy import rpy_pair, translational_mobility
-from fibersim.stresslets import stresslet_coefficients, stresslet_pair
+from fibersim.hydro.lubrication import STRAIN_BASIS
+from fibersim.hydro.rpy import rpy_pair, translational_mobility
+from fibersim.hydro.stresslets import stresslet_coefficients, stresslet_pair
+from fibersim.hydro.velocity import bead_velocity, mobility_and_ambient
 from fibersim.units import BEAD_RADIUS as a
-from fibersim.velocity import bead_velocity, mobility_and_ambient
 
 H = 50.0
 FLOW = poiseuille(H).coefficients
@@ -204,7 +204,7 @@ def test_stresslet_couplings_have_continuous_slopes_at_contact():
 
 
 def test_overlapping_stresslet_coupling_tends_to_the_self_term():
-    from fibersim.stresslets import ES_SELF
+    from fibersim.hydro.stresslets import ES_SELF
 
     c = stresslet_coefficients(1e-9)
     np.testing.assert_allclose(c, [0, 0, 0, 0, ES_SELF], atol=1e-7)
@@ -212,7 +212,8 @@ def test_overlapping_stresslet_coupling_tends_to_the_self_term():
 
 @pytest.mark.parametrize("r", [0.3, 0.8, 0.97, 1.0, 1.3, 4.0])
 def test_kernels_match_the_symbolic_reference_blocks(r):
-    from fibersim._fts_pair_reference import pair_blocks
+    from references.fts_pair import pair_blocks
+
     from fibersim.units import VISCOSITY
 
     rng = np.random.default_rng(int(r * 100))
@@ -231,7 +232,7 @@ def test_kernels_match_the_symbolic_reference_blocks(r):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_blake_pair_correction_is_reciprocal_so_each_pair_is_computed_once(seed):
     """ΔM_ji = ΔM_ijᵀ for each wall (Lorentz reciprocity): what lets `translational_mobility` skip half the pairs."""
-    from fibersim.rpy import wall_pair_correction
+    from fibersim.hydro.rpy import wall_pair_correction
 
     rng = np.random.default_rng(seed)
     h = 50.0

@@ -6,8 +6,8 @@ that task; the result files are complete whenever they are read.
   with SIGKILL as soon as its first cell file lands, and started again: once without Dask
   (``--workers 1``) and once on a local Dask cluster (``--workers 2``), where the killed parent
   must not leave its worker processes running.
-* The worker kill uses `fibersim.sweeps.run_table` on a two-worker LocalCluster with a synthetic
-  runner (`fibersim.planes.SyntheticMap`, slowed down so that tasks are in flight) that logs every
+* The worker kill uses `fibersim.planes.sweeps.run_table` on a two-worker LocalCluster with a synthetic
+  runner (`fibersim.planes.runs.SyntheticMap`, slowed down so that tasks are in flight) that logs every
   start and finish; one worker is killed from outside with SIGKILL in the middle of a task.
 """
 
@@ -27,9 +27,9 @@ import cloudpickle
 import pytest
 
 from fibersim.model import ParameterError
-from fibersim.planes import SyntheticMap
-from fibersim.sweeps import Cell, run_table
-from fibersim.tables import read_csv
+from fibersim.planes.runs import SyntheticMap
+from fibersim.planes.sweeps import Cell, run_table
+from fibersim.planes.tables import read_csv
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # Dask workers cannot import this module
 

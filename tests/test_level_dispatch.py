@@ -1,4 +1,4 @@
-"""Per-level compilation (fibersim.velocity's selectors, fibersim.integrate's per-level steppers).
+"""Per-level compilation (fibersim.hydro.velocity's selectors, fibersim.integrate's per-level steppers).
 
 A level given as a constant in compiled code must compile that level's kernels only, so a user of one
 level never waits for another's (the ``sd`` kernels are about two thirds of a full first compile).
@@ -18,13 +18,14 @@ import pytest
 import fibersim as fs
 from fibersim import integrate as ig
 from fibersim import levels
+from fibersim.hydro import velocity
 from fibersim.units import HYDRO_CODE
 
 PROBE = textwrap.dedent(
     """
     import json
     import numba as nb, numpy as np
-    from fibersim import velocity as v
+    from fibersim.hydro import velocity as v
 
     @nb.njit
     def free_draining(pos, force, flow):
@@ -53,13 +54,13 @@ def test_a_constant_level_compiles_that_level_only(tmp_path):
 def test_a_bad_level_code_is_an_error_naming_the_levels(compiled_constant):
     @nb.njit
     def bad(pos):
-        return fs.velocity.bead_velocity(pos, np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
+        return velocity.bead_velocity(pos, np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
 
     with pytest.raises(ValueError, match=r"not one of 0 none, 1 rpy, 2 fts, 3 sd, 4 mbsd, 5 mbsd42"):
         if compiled_constant:
             bad(np.zeros((1, 3)))
         else:
-            fs.velocity.bead_velocity(np.zeros((1, 3)), np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
+            velocity.bead_velocity(np.zeros((1, 3)), np.zeros((1, 3)), 7, False, 50.0, np.zeros(3))
 
 
 def test_each_level_has_its_stepper():
@@ -78,9 +79,9 @@ def test_the_registry_is_what_every_list_of_levels_derives_from():
     assert fs.units.LIVE_LEVELS == tuple(lv.name for lv in levels.LEVELS if lv.live)
     assert ig.NEAR_FIELD_AT_LEVEL == tuple(lv.near_field for lv in levels.LEVELS)
     for lv in levels.LEVELS:  # each level's kernels are the ones its record names, in the module it names
-        module = importlib.import_module(f"fibersim.{lv.module}")
-        assert fs.velocity.MOBILITY_AT_LEVEL[lv.code] is getattr(module, lv.mobility)
-        assert fs.velocity.VELOCITY_AT_LEVEL[lv.code] is getattr(module, lv.velocity)
+        module = importlib.import_module(f"fibersim.hydro.{lv.module}")
+        assert velocity.MOBILITY_AT_LEVEL[lv.code] is getattr(module, lv.mobility)
+        assert velocity.VELOCITY_AT_LEVEL[lv.code] is getattr(module, lv.velocity)
     with pytest.raises(KeyError, match="not a hydrodynamic level"):
         levels.level("stokes")
 
@@ -105,8 +106,8 @@ def test_the_run_time_dispatch_picks_the_registry_kernel(name):
     pos = np.column_stack([np.arange(4) * 1.2, rng.normal(0, 0.1, 4), 10 + rng.normal(0, 0.3, 4)])
     force = rng.normal(size=(4, 3))
     flow = np.array([0.0, 0.08, -0.0016])
-    direct = fs.velocity.VELOCITY_AT_LEVEL[lv.code](pos, force, True, 50.0, flow)
-    assert np.array_equal(fs.velocity.bead_velocity(pos, force, lv.code, True, 50.0, flow), direct)
-    m, u = fs.velocity.mobility_and_ambient(pos, lv.code, True, 50.0, flow)
-    m0, u0 = fs.velocity.MOBILITY_AT_LEVEL[lv.code](pos, True, 50.0, flow)
+    direct = velocity.VELOCITY_AT_LEVEL[lv.code](pos, force, True, 50.0, flow)
+    assert np.array_equal(velocity.bead_velocity(pos, force, lv.code, True, 50.0, flow), direct)
+    m, u = velocity.mobility_and_ambient(pos, lv.code, True, 50.0, flow)
+    m0, u0 = velocity.MOBILITY_AT_LEVEL[lv.code](pos, True, 50.0, flow)
     assert np.array_equal(m, m0) and np.array_equal(u, u0)

@@ -1,4 +1,4 @@
-"""Tests of fibersim.lubrication: two-sphere resistance functions and sphere-wall lubrication.
+"""Tests of fibersim.hydro.lubrication: two-sphere resistance functions and sphere-wall lubrication.
 
 Reference values, and where they come from:
 
@@ -25,8 +25,8 @@ import math
 import numpy as np
 import pytest
 
-from fibersim import lubrication as L
-from fibersim import pair_lubrication as PL
+from fibersim.hydro import lubrication as L
+from fibersim.hydro import pair_lubrication as PL
 
 A = L.A_DEFAULT
 ETA = L.ETA_DEFAULT
@@ -468,9 +468,9 @@ def test_smooth_cutoff():
 def test_conventions_match_the_fts_far_field():
     """Far apart, the exact pair mobility equals fibersim's RPY-level FS grand mobility
     after the sign change J of docs/derivations/lubrication.md §6 (checks basis and stresslet signs)."""
-    ref = pytest.importorskip("fibersim._fts_pair_reference")
+    ref = pytest.importorskip("references.fts_pair")
     if not hasattr(ref, "grand_matrix"):
-        pytest.skip("no grand_matrix in fibersim._fts_pair_reference")
+        pytest.skip("no grand_matrix in references.fts_pair")
     d = np.array([0.3, -0.5, 0.8])
     d /= np.linalg.norm(d)
     x = np.array([np.zeros(3), d * 12.0 * A])

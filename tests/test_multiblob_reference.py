@@ -13,7 +13,7 @@ import scipy.linalg as sla
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 mb = pytest.importorskip("multiblob_reference")
 
-from fibersim import pair_lubrication as plub  # noqa: E402
+from fibersim.hydro import pair_lubrication as plub  # noqa: E402
 from fibersim.units import VISCOSITY  # noqa: E402
 
 PE = np.pi * VISCOSITY
@@ -37,7 +37,7 @@ def test_a_lone_shell_has_the_exact_translational_mobility_and_no_strain_couplin
 def test_the_levels_shell_is_fitted_to_the_spheres_translation_stresslet_and_rotation():
     """`mbsd`'s 12-blob shell: translational and stresslet drags exact, rotational within 0.2 %, its stored radii
     `fit_sphere_shell`'s; the touching 12-blob shell misses rotation by 7 %, the stresslet by 4 %."""
-    from fibersim import multiblob as mbl
+    from fibersim.hydro import multiblob as mbl
 
     np.testing.assert_allclose(mbl.fit_sphere_shell(12), (mbl.SHELL_RADIUS, mbl.BLOB_RADIUS), rtol=1e-12)
     t, r, s = mbl.lone_shell_drags(mbl.SHELL_OFFSETS, mbl.BLOB_RADIUS)
@@ -138,9 +138,9 @@ def test_window_corrections_count_each_cluster_once_and_converge_with_the_width(
     "walls, key, shell", [(True, "12s", "SHELL_12S"), (False, "12s", "SHELL_12S"), (True, "42s", "SHELL_42S")]
 )
 def test_the_mbsd_level_is_the_reference_mb_sd(walls, key, shell):
-    """`fibersim.multiblob` (numba) against the script's Python + BLAS MB-SD with the level's shell, walls or
+    """`fibersim.hydro.multiblob` (numba) against the script's Python + BLAS MB-SD with the level's shell, walls or
     none: `mbsd`'s fitted 12 blobs and `mbsd42`'s fitted 42."""
-    from fibersim import multiblob as mbl
+    from fibersim.hydro import multiblob as mbl
 
     sh = getattr(mbl, shell)
     pos = np.ascontiguousarray(bent_fiber())
@@ -164,8 +164,8 @@ def test_the_mbsd_level_is_the_reference_mb_sd(walls, key, shell):
 )
 def test_the_mbsd_mobility_is_sd_below_three_bodies(pos, walls):
     """`mbsd` and `mbsd42` add nothing to `sd` for one bead with the walls or a free pair."""
-    from fibersim import multiblob as mbl
-    from fibersim.stokesian import sd_mobility_and_ambient
+    from fibersim.hydro import multiblob as mbl
+    from fibersim.hydro.stokesian import sd_mobility_and_ambient
 
     flow = np.array([0.0, 0.08, -0.0016])
     m_sd, u_sd = sd_mobility_and_ambient(pos, walls, H, flow)
@@ -179,8 +179,8 @@ def test_the_mbsd_many_body_part_vanishes_far_apart_and_is_a_percent_on_a_fiber(
     """Three free beads on a right triangle of legs s: the many-body part falls off like s⁻³ (measured: ×1/8
     per doubling from s = 5 to 20); on a bent fiber near the wall it is ~1 % of the resistance, and the
     mobility stays SPD and within a few per cent of `sd`'s."""
-    from fibersim import multiblob as mbl
-    from fibersim.stokesian import sd_mobility_and_ambient
+    from fibersim.hydro import multiblob as mbl
+    from fibersim.hydro.stokesian import sd_mobility_and_ambient
 
     drag = 6 * PE * 0.5
     size = []
@@ -203,7 +203,7 @@ def test_the_mbsd_many_body_part_vanishes_far_apart_and_is_a_percent_on_a_fiber(
 def test_mbsd_velocity_is_the_mobility_times_force_plus_ambient():
     """The stage evaluations' kernel (`mbsd_velocity`) and the Jacobian's (`mbsd_mobility_and_ambient`) agree."""
     import fibersim as fs
-    from fibersim import multiblob as mbl
+    from fibersim.hydro import multiblob as mbl
 
     model = fs.FiberModel(N=10, A=0.5, z0=8.0)
     pos = np.ascontiguousarray(bent_fiber())
@@ -227,7 +227,7 @@ def test_a_fiber_started_near_the_wall_flips_at_mbsd_without_touching_it():
 @pytest.mark.parametrize("rvec", [(1.01, 0.0, 0.0), (0.0, 0.0, 1.0), (0.7, 0.2, 0.75), (5.0, 1.0, -2.0)])
 def test_the_free_pair_schur_route_is_the_full_pair_solve(rvec, shell):
     """`free_pair_shells_resistance` (Schur complement on the lone-shell block) = the pair's full 6B × 6B solve."""
-    from fibersim import multiblob as mbl
+    from fibersim.hydro import multiblob as mbl
 
     sh = getattr(mbl, shell)
     two = np.array([[0.0, 0.0, 0.0], rvec])
@@ -242,7 +242,7 @@ def test_the_free_pair_schur_route_is_the_full_pair_solve(rvec, shell):
 )
 def test_the_block_substitution_is_the_dense_shells_resistance(n, walls, shell):
     """`shells_resistance` (block-sparse Cholesky substitution) = Kᵀ M_blob⁻¹ [K P] from a dense solve."""
-    from fibersim import multiblob as mbl
+    from fibersim.hydro import multiblob as mbl
 
     sh = getattr(mbl, shell)
     rng = np.random.default_rng(n)

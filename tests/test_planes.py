@@ -11,21 +11,10 @@ import pytest
 
 from fibersim.cli import main
 from fibersim.model import ParameterError
-from fibersim.planes import (
-    BUDGETS,
-    IRREGULARITY_THRESHOLD,
-    Z_OUT,
-    RunSpec,
-    SyntheticMap,
-    accumulation_planes,
-    estimate_thresholds,
-    execute_run,
-    find_zeros,
-    get_budget,
-    irregularity,
-    tumbling_period,
-)
-from fibersim.tables import (
+from fibersim.planes.finder import accumulation_planes, find_zeros
+from fibersim.planes.results import estimate_thresholds
+from fibersim.planes.runs import BUDGETS, Z_OUT, RunSpec, SyntheticMap, execute_run, get_budget
+from fibersim.planes.tables import (
     COLUMNS,
     RESULT_COLUMNS,
     assign_modes,
@@ -34,6 +23,7 @@ from fibersim.tables import (
     format_value,
     paper_layout,
 )
+from fibersim.planes.tumbling import IRREGULARITY_THRESHOLD, irregularity, tumbling_period
 
 
 def two_planes(z):
@@ -310,7 +300,7 @@ def test_compare_with_paper_relative_errors():
 
 
 def test_shipped_planes_table():
-    from fibersim.planes_data import load_planes
+    from fibersim.planes.shipped import load_planes
 
     df = load_planes()
     assert list(df.columns) == COLUMNS
@@ -383,7 +373,7 @@ def test_map_flips_out_of_range_is_a_parameter_error(bad):
 
 
 def test_zc_map_flips_reaches_the_finder_and_a_bad_one_exits_2(capsys, monkeypatch):
-    import fibersim.planes as planes
+    import fibersim.planes.finder as planes
 
     seen = {}
 
@@ -454,7 +444,7 @@ def test_the_full_budget_runs_an_irregular_planes_sides_to_the_end_of_its_rounds
     """With a tighter tol the sides' means need more flips (their error falls as 1/√flips): under ``full``
     (tol 0.02) an irregular plane's sides run all 10 rounds, and its rms error over seeds falls below the
     standard budget's; stopping when two 40-flip means agree (the standard rule) gives ≈ 0.060 here."""
-    from fibersim.planes import irregular_window
+    from fibersim.planes.sides import irregular_window
 
     assert irregular_window(BUDGETS["standard"]) == 40 and irregular_window(BUDGETS["full"]) == 150
     assert irregular_window(BUDGETS["quick"]) == 40

@@ -29,7 +29,7 @@ from hypothesis import strategies as st
 
 from fibersim.flow import poiseuille
 from fibersim.forces import elastic_force
-from fibersim.velocity import bead_velocity, mobility_and_ambient
+from fibersim.hydro.velocity import bead_velocity, mobility_and_ambient
 
 MARGIN = 0.8  # every bead centre at least this far from a wall
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is n
 
 from benchmarks import reference_numpy as ref  # noqa: E402
 from fibersim.flow import QuadraticFlow, poiseuille  # noqa: E402
-from fibersim.velocity import bead_velocity, mobility_and_ambient  # noqa: E402
+from fibersim.hydro.velocity import bead_velocity, mobility_and_ambient  # noqa: E402
 
 H = 50.0
 FLOW = poiseuille(H).coefficients
@@ -160,6 +160,6 @@ def test_fts_kernels_match_reference_with_slight_overlaps(n, seed, where, walls)
         hint = (
             " The kernels match the old continuation from contact (before commit 6cd16eb) instead: a stale numba "
             "cache? `cache=True` does not see edits of callees in other files (stresslets.py called from "
-            "velocity.py); delete fibersim/__pycache__/*.nb[ic] or run with a fresh NUMBA_CACHE_DIR."
+            "velocity.py); delete fibersim/hydro/__pycache__/*.nb[ic] or run with a fresh NUMBA_CACHE_DIR."
         )
     pytest.fail(f"fts kernels differ from the reference with overlaps: {errs}.{hint}")

@@ -408,8 +408,8 @@ def test_the_cli_run_file_carries_version_and_parameters(tmp_path, capsys):
 
 
 def test_every_table_file_carries_version_and_parameters(tmp_path):
-    from fibersim.planes import SyntheticMap
-    from fibersim.sweeps import Cell, run_table
+    from fibersim.planes.runs import SyntheticMap
+    from fibersim.planes.sweeps import Cell, run_table
 
     out = tmp_path / "t.csv"
     kw = {"h": 45.0, "k": 70.0, "l0": 1.02, "rtol": 1e-7, "atol": 2e-7}
@@ -496,7 +496,7 @@ def test_compiled_kernels_agree_with_their_current_source():
     """
     from fibersim import integrate as ig
     from fibersim.forces import elastic_force
-    from fibersim.velocity import bead_velocity, mobility_and_ambient
+    from fibersim.hydro.velocity import bead_velocity, mobility_and_ambient
 
     pos = _OVERLAP.copy()  # overlapping neighbours: the r < 2a forms are exercised
     flow = fs.poiseuille(50.0).coefficients

@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 
 import fibersim as fs
-from fibersim import lubrication as lub
-from fibersim import pair_lubrication as plub
 from fibersim.flow import poiseuille
-from fibersim.stokesian import grand_mobility, sd_mobility_and_ambient
+from fibersim.hydro import lubrication as lub
+from fibersim.hydro import pair_lubrication as plub
+from fibersim.hydro.stokesian import grand_mobility, sd_mobility_and_ambient
+from fibersim.hydro.velocity import mobility_and_ambient
 from fibersim.units import BEAD_RADIUS as a
 from fibersim.units import VISCOSITY as eta
-from fibersim.velocity import mobility_and_ambient
 
 H = 50.0
 FLOW = poiseuille(H).coefficients
@@ -102,7 +102,7 @@ def test_fiber_started_near_the_wall_flips_without_touching_it():
 
 @pytest.mark.parametrize("spacing", [0.8, 0.97, 1.01, 1.6, 3.0])
 def test_grand_mobility_matches_the_symbolic_reference(spacing):
-    from fibersim._fts_pair_reference import grand_matrix_11
+    from references.fts_pair import grand_matrix_11
 
     rng = np.random.default_rng(int(spacing * 100))
     pos = np.cumsum(rng.normal(size=(5, 3)), axis=0)
@@ -120,8 +120,8 @@ def test_grand_mobility_matches_the_symbolic_reference(spacing):
 
 def test_pair_far_field_series_is_the_inverse_of_the_pair_grand_mobility():
     """The tabulated R_2B,∞ (22 scalars of r, Chebyshev series) against direct inverses, any orientation."""
-    from fibersim import pair_far_field as pff
-    from fibersim.stokesian import pair_far_field_resistance
+    from fibersim.hydro import pair_far_field as pff
+    from fibersim.hydro.stokesian import pair_far_field_resistance
 
     assert pff.HAVE_TABLE and pff.COEFFICIENTS.shape[0] == 22
     rng = np.random.default_rng(7)
@@ -150,7 +150,7 @@ def test_sd_velocity_from_one_solve_equals_mobility_times_force(walls):
     """`stokesian.sd_velocity` (one mixed solve, the integrator's stages) = U_amb + M F of the SD mobility, and
     that mobility (one LU, the Jacobian's) = the direct one from R_SD, for bent fibers near a wall, overlapping
     neighbours and a bead within lubrication range of the wall."""
-    from fibersim.stokesian import sd_mobility_from_resistance, sd_velocity
+    from fibersim.hydro.stokesian import sd_mobility_from_resistance, sd_velocity
 
     rng = np.random.default_rng(11)
     flow = poiseuille(50.0).coefficients

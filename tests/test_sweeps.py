@@ -14,10 +14,11 @@ import pandas as pd
 import pytest
 
 from fibersim.cli import main
+from fibersim.files import atomic_write_text
 from fibersim.model import ParameterError
-from fibersim.planes import SyntheticMap
-from fibersim.sweeps import Cell, TableStore, atomic_write_text, make_cells, run_table
-from fibersim.tables import COLUMNS, read_csv
+from fibersim.planes.runs import SyntheticMap
+from fibersim.planes.sweeps import Cell, TableStore, make_cells, run_table
+from fibersim.planes.tables import COLUMNS, read_csv
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # Dask workers cannot import this test module
 
@@ -137,7 +138,7 @@ def test_dask_local_cluster_runs_a_tiny_sweep(tmp_path, client):
 
 def test_killed_worker_task_is_retried(tmp_path, client):
     marker = tmp_path / "killed.txt"
-    from fibersim.planes import z_range
+    from fibersim.planes.finder import z_range
 
     z_kill = z_range(10, True)[0]  # the first map run of the first cell
     killer = KillFirstAttempt(str(marker), z_kill)

@@ -1,14 +1,14 @@
-"""Wall images of the force–torque–stresslet couplings (fibersim.wall_images; docs/hydrodynamics.md)."""
+"""Wall images of the force–torque–stresslet couplings (fibersim.hydro.wall_images; docs/hydrodynamics.md)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from fibersim import rpy
-from fibersim.stokesian import grand_mobility
+from fibersim.hydro import rpy
+from fibersim.hydro.stokesian import grand_mobility
+from fibersim.hydro.wall_images import MIRROR, add_wall_images, wall_image_block
 from fibersim.units import BEAD_RADIUS, VISCOSITY
-from fibersim.wall_images import MIRROR, add_wall_images, wall_image_block
 
 A = BEAD_RADIUS
 MU_T = 1.0 / (6 * np.pi * VISCOSITY * A)

@@ -1,4 +1,4 @@
-"""Sphere–wall lubrication (fibersim.wall_lubrication) against Brenner's exact series, the near-wall
+"""Sphere–wall lubrication (fibersim.hydro.wall_lubrication) against Brenner's exact series, the near-wall
 asymptotes of Cox–Brenner and Goldman–Cox–Brenner, and O'Neill's exact parallel drag."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from fibersim import lubrication as L
-from fibersim import wall_lubrication as W
+from fibersim.hydro import lubrication as L
+from fibersim.hydro import wall_lubrication as W
 
 A = L.A_DEFAULT
 ETA = L.ETA_DEFAULT

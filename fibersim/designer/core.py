@@ -305,7 +305,7 @@ def design(
         raise DesignError(
             f"split_height = {split_height!r} m must satisfy 0 < split_height ≤ H/2 = {channel.width / 2:g} m"
         )
-    from ..plane_runs import get_budget
+    from ..planes.runs import get_budget
 
     get_budget(budget)
     reduced = [reduce(f, channel) for f in fibers]  # every population checked before anything runs

@@ -12,8 +12,8 @@ import numpy as np
 import pandas as pd
 
 from ..model import FiberModel
-from ..planes import RunResult, RunSpec, execute_run
-from ..planes_data import load_planes  # noqa: F401  (also used by scripts)
+from ..planes.runs import RunResult, RunSpec, execute_run
+from ..planes.shipped import load_planes
 from .units import K_SPRING, L0
 
 #: the shipped tables' channel width, spring constant and bond length (fibersim/data/planes.csv)
@@ -127,11 +127,11 @@ def finder_planes(
 ) -> tuple[list[dict], str, str]:
     """Planes of (N, A, h) from the plane finder, cached: (planes, 'finder', status); A and h to 6 digits.
 
-    The cache is a `fibersim.sweeps.TableStore` per (h, budget) under `cache_dir` (one JSON file per cell):
+    The cache is a `fibersim.planes.sweeps.TableStore` per (h, budget) under `cache_dir` (one JSON file per cell):
     the same question again reads the file. ``scheduler``: None runs here, serially; an address runs on that
     Dask cluster.
     """
-    from ..sweeps import Cell, run_table
+    from ..planes.sweeps import Cell, run_table
 
     A, h = float(f"{A:.6g}"), float(f"{h:.6g}")
     folder = cache_dir(cache) / f"h{h:g}_k{K_SPRING:g}_l0{L0:g}_{budget}"

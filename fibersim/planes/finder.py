@@ -28,10 +28,10 @@ Method
 
 The finder is a generator (`plane_finder`) that yields batches of independent
 `RunSpec` and receives their `RunResult`: `accumulation_planes` drives it
-serially, `fibersim.sweeps` drives many at once on Dask. Its parts: `fibersim.plane_runs` (budgets,
-run segments and chains), `fibersim.plane_sides` (step 3: a plane's two sides), `fibersim.tumbling` (the
-irregularity index of step 4) and `fibersim.plane_results` (`Plane`, `PlanesResult`, the settings a cell
-depends on, the Γ thresholds of a table); their public names are importable from here too.
+serially, `fibersim.planes.sweeps` drives many at once on Dask. Its parts: `fibersim.planes.runs` (budgets,
+run segments and chains), `fibersim.planes.sides` (step 3: a plane's two sides), `fibersim.planes.tumbling` (the
+irregularity index of step 4) and `fibersim.planes.results` (`Plane`, `PlanesResult`, the settings a cell
+depends on, the Γ thresholds of a table).
 """
 
 from __future__ import annotations
@@ -41,49 +41,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from .model import FiberModel, ParameterError, check_hydrodynamics
-from .observables import jeffery_frequency, poiseuille_shear_rate
-from .plane_results import (
-    FINDER_DEFAULTS,
-    SETTINGS_KEYS,
-    Plane,
-    PlanesResult,
-    estimate_thresholds,
-    run_settings,
-    settings_of,
-)
-from .plane_runs import (
-    BUDGETS,
-    MAX_MAP_FLIPS,
-    Z_OUT,
-    Budget,
-    Chain,
-    RunResult,
-    RunSpec,
-    SyntheticMap,
-    execute_run,
-    get_budget,
-)
-from .plane_sides import IRREGULAR_WINDOW, finish_plane, irregular_chain, irregular_window, settled
-from .tumbling import (
-    IRREGULARITY_DZ,
-    IRREGULARITY_THRESHOLD,
-    KAPPA_FLOOR,
-    MAX_PERIOD,
-    PERIOD_TOL,
-    irregularity,
-    oscillation_amplitude,
-    tumbling_period,
-)
-from .units import BEAD_RADIUS
+from ..model import FiberModel, ParameterError, check_hydrodynamics
+from ..observables import jeffery_frequency, poiseuille_shear_rate
+from ..units import BEAD_RADIUS
+from .results import FINDER_DEFAULTS, Plane, PlanesResult, run_settings
+from .runs import Budget, Chain, RunResult, RunSpec, execute_run, get_budget
+from .sides import finish_plane, irregular_chain, settled
+from .tumbling import IRREGULARITY_THRESHOLD
 
-__all__ = [  # the finder's public names, including those of its parts (plane_runs, plane_results, tumbling)
-    "BUDGETS", "FINDER_DEFAULTS", "IRREGULAR_WINDOW", "IRREGULARITY_DZ", "IRREGULARITY_THRESHOLD", "KAPPA_FLOOR",
-    "MAX_MAP_FLIPS", "MAX_PERIOD", "PERIOD_TOL", "SETTINGS_KEYS", "Z_OUT", "Budget", "Chain", "Plane", "PlanesResult",
-    "RunResult", "RunSpec", "SyntheticMap", "accumulation_planes", "check_map_range", "drive", "estimate_thresholds",
-    "execute_run", "find_zeros", "flip_time", "get_budget", "irregular_window", "irregularity",
-    "oscillation_amplitude", "plane_finder", "run_settings", "settings_of", "tumbling_period", "z_range",
-]  # fmt: skip
+__all__ = ["accumulation_planes", "check_map_range", "drive", "find_zeros", "flip_time", "plane_finder", "z_range"]
 
 
 # ---------------------------------------------------------------------------

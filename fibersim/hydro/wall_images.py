@@ -1,11 +1,11 @@
 """Wall images of the force–torque–stresslet couplings (model.md §3, "Walls").
 
-`fibersim.rpy` gives the walls' correction of the translational (monopole)
+`fibersim.hydro.rpy` gives the walls' correction of the translational (monopole)
 block only. Here every other block of the 11 × 11 pair and self grand mobility
 gets its Blake image too, at the same RPY level: the velocity from torques and
 stresslets, the rotation and strain from forces, torques and stresslets of
 beads near a no-slip wall (derivation, conventions and checks:
-scripts/derive_wall_images.py, which generates `fibersim._wall_image_kernel`).
+scripts/derive_wall_images.py, which generates `fibersim.hydro._wall_image_kernel`).
 
 Two walls are superposed like the monopole: the bottom wall's image at heights
 z, plus the top wall's at h − z mirrored in z (signature ``MIRROR``: U, F keep
@@ -18,8 +18,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..units import BEAD_RADIUS, VISCOSITY
 from ._wall_image_kernel import PROJECT_COLS, PROJECT_ROWS, cartesian_images
-from .units import BEAD_RADIUS, VISCOSITY
 
 _A = BEAD_RADIUS
 _C8 = 1.0 / (8.0 * np.pi * VISCOSITY)
@@ -75,7 +75,7 @@ def wall_image_block(dx: float, dy: float, zi: float, zj: float, out: np.ndarray
 def add_wall_images(pos: np.ndarray, h: float, g: np.ndarray, skip_translation: bool) -> None:
     """Add both walls' images to the bead-major grand mobility ``g`` (11N, 11N) in place.
 
-    ``skip_translation``: leave the U ← F blocks alone (they already hold `fibersim.rpy`'s correction).
+    ``skip_translation``: leave the U ← F blocks alone (they already hold `fibersim.hydro.rpy`'s correction).
     The top wall's Cartesian block is mirrored (``_CART_MIRROR``) and added to the bottom's before the one
     projection: the projection commutes with the mirror (``MIRROR`` on the 11 components).
     """

@@ -2,8 +2,8 @@
 
 The ``sd`` level subtracts, for every close pair, the inverse of that pair's own free-space far-field
 (RPY-level force–torque–stresslet) grand mobility from the exact two-sphere resistance
-(`fibersim.stokesian.sd_resistance`). By rotation invariance that inverse has the tensor form of the exact
-resistance (`fibersim.pair_lubrication._pair_matrix`), fixed by 22 scalars X^A_11 … Z^M_12 of the distance alone.
+(`fibersim.hydro.stokesian.sd_resistance`). By rotation invariance that inverse has the tensor form of the exact
+resistance (`fibersim.hydro.pair_lubrication._pair_matrix`), fixed by 22 scalars X^A_11 … Z^M_12 of the distance alone.
 They are read off direct inverses at Chebyshev nodes of r ∈ [2a, 6a] and stored as Chebyshev series
 (`fibersim/data/pair_far_field_chebyshev.txt`, generated and checked by
 ``scripts/make_pair_far_field_table.py``: series against direct inverses to ~1e-13 of the largest entry), so a
@@ -18,9 +18,9 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .units import BEAD_RADIUS
+from ..units import BEAD_RADIUS
 
-_DATA = Path(__file__).with_name("data") / "pair_far_field_chebyshev.txt"
+_DATA = Path(__file__).resolve().parents[1] / "data" / "pair_far_field_chebyshev.txt"
 #: the distances the series covers: contact to the end of the pair lubrication switch-off (gap 4a)
 R_MIN, R_MAX = 2.0 * BEAD_RADIUS, 6.0 * BEAD_RADIUS
 

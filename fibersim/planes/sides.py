@@ -1,6 +1,6 @@
-"""Step 3 of the plane finder (model.md §5, `fibersim.planes`): a stable plane confirmed from both sides.
+"""Step 3 of the plane finder (model.md §5, `fibersim.planes.finder`): a stable plane confirmed from both sides.
 
-The runs at the two ends of a stable zero's bracket are continued in rounds (`fibersim.plane_runs.Chain`);
+The runs at the two ends of a stable zero's bracket are continued in rounds (`fibersim.planes.runs.Chain`);
 each side's height is its last z_f, over a periodic orbit its last period's mean, over irregular tumbling the
 mean of its last flips (`side_height`). The plane is settled when the two sides are within the budget's
 tolerance and neither moved away from the other in its last round (`settled`); `finish_plane` then writes
@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from .plane_results import Plane
-from .plane_runs import BUDGETS, Budget, Chain
+from .results import Plane
+from .runs import BUDGETS, Budget, Chain
 from .tumbling import IRREGULARITY_THRESHOLD, irregularity, oscillation_amplitude
 
 #: an irregular side's height is the mean of its last flips (`side_height`); a plane is not settled before each

@@ -1,7 +1,7 @@
 """Sweeps of the plane finder over (N, A, walls) cells on dask.distributed, resumable.
 
 A table run is a set of *cells* (one plane finder each). Every finder yields
-batches of independent runs (`fibersim.planes.RunSpec`); they are submitted as
+batches of independent runs (`fibersim.planes.runs.RunSpec`); they are submitted as
 Dask tasks with ``retries``, so an exception costs one retry and a worker that
 dies only costs its task (the scheduler reschedules it on another worker).
 Several cells are in flight at once; cells start in the order given, so the
@@ -17,7 +17,7 @@ again; it also rebuilds ``out.csv`` when a cell file is newer than it (a cell
 copied in from another table's folder).
 
 Each cell file records what its result depends on besides the cell
-(`fibersim.planes.run_settings`: fibersim version, h, k, l0, rtol, atol and
+(`fibersim.planes.results.run_settings`: fibersim version, h, k, l0, rtol, atol and
 the budget with all its fields), and so does every CSV row. A rerun reuses a
 cell only when these match (the version is recorded, not compared); a cell
 computed with other settings stops the run with a `ParameterError` naming the
@@ -36,19 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_write_text
-from .model import ParameterError, check_hydrodynamics
-from .planes import (
-    Budget,
-    PlanesResult,
-    RunResult,
-    RunSpec,
-    execute_run,
-    get_budget,
-    plane_finder,
-    run_settings,
-    settings_of,
-)
+from ..files import atomic_write_text
+from ..model import ParameterError, check_hydrodynamics
+from .finder import plane_finder
+from .results import PlanesResult, run_settings, settings_of
+from .runs import Budget, RunResult, RunSpec, execute_run, get_budget
 
 
 @dataclass(frozen=True)
@@ -228,7 +220,7 @@ def run_table(
 
     try:
         if todo and scheduler == "sync":
-            from .planes import drive
+            from .finder import drive
 
             for cell in todo:
                 finish(cell, drive(make_gen(cell), runner))

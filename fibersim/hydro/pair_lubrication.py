@@ -1,6 +1,6 @@
 """Two-sphere resistance matrices and the pair lubrication corrections of a Stokesian-dynamics level.
 
-Built from the 22 resistance scalars of `fibersim.lubrication` (Jeffrey & Onishi 1984; Jeffrey 1992), for
+Built from the 22 resistance scalars of `fibersim.hydro.lubrication` (Jeffrey & Onishi 1984; Jeffrey 1992), for
 equal spheres of radius ``a`` in a fluid of viscosity ``eta`` (the model's defaults); ``docs/lubrication.md``
 §3 explains the conventions. Matrices to add to a far-field resistance (the inverse of the grand mobility):
 
@@ -14,8 +14,8 @@ equal spheres of radius ``a`` in a fluid of viscosity ``eta`` (the model's defau
 
 Matrix ordering (per sphere, sphere-major): generalized velocity
 ``(U - u_inf, Omega - omega_inf, E_p - E_inf)`` = 3 + 3 + 5 components, the last five
-being the symmetric traceless strain on the orthonormal basis `fibersim.lubrication.STRAIN_BASIS` (the one
-used by ``fibersim.stresslets``; for rigid spheres ``E_p = 0``). The resistance maps it
+being the symmetric traceless strain on the orthonormal basis `fibersim.hydro.lubrication.STRAIN_BASIS` (the one
+used by ``fibersim.hydro.stresslets``; for rigid spheres ``E_p = 0``). The resistance maps it
 onto ``-(F, T, S)``: F, T are the hydrodynamic force and torque on the sphere and S
 its stresslet (Jeffrey & Onishi's sign), so for an isolated sphere
 ``R = diag(6 pi eta a I3, 8 pi eta a^3 I3, 20/3 pi eta a^3 I5)``. A pair matrix is
@@ -61,7 +61,7 @@ SINGULAR_XI_ON, SINGULAR_XI_OFF = 0.2, 0.8
 
 @nb.njit(cache=True, nogil=True)
 def _strain_projections(d, q, v):
-    """q_m = d.B_m.d and v_m = B_m.d for the orthonormal strain basis (that of `fibersim.stresslets`)."""
+    """q_m = d.B_m.d and v_m = B_m.d for the orthonormal strain basis (that of `fibersim.hydro.stresslets`)."""
     _basis_projections(d[0], d[1], d[2], q, v)
 
 

@@ -2,7 +2,7 @@
 beads (docs/model.md §3, the ``mbsd`` row, added by fibersim).
 
 Each bead of radius a is also a rigid shell of 12 blobs (an icosahedron; `icosphere`) whose pairwise RPY /
-Rotne–Prager–Blake blob mobility (`fibersim.rpy`, rescaled to the blob radius) resolves the beads' higher
+Rotne–Prager–Blake blob mobility (`fibersim.hydro.rpy`, rescaled to the blob radius) resolves the beads' higher
 multipoles and their many-body reflections, walls included (Usabiaga et al., CAMCoS 11, 217, 2016). The
 shell's two radii are fitted so a lone shell has a sphere's exact translational and stresslet resistances
 (6πηa, 20πηa³/3), and then its rotational one to 0.1 % (`fit_sphere_shell`; blobs overlap). The level adds
@@ -12,7 +12,7 @@ the shells' *irreducible many-body part* to ``sd``'s resistance, on the (U, Ω) 
                   − Σ_pairs [(R_2,mb − R_1,mb ⊕ R_1,mb) − (R_2,ff − R_1,exact ⊕ R_1,exact)]
 
 with R_mb the shells' resistance Kᵀ M_blob⁻¹ [K P] (K: rigid motion, P: the basis strains' blob velocities),
-R_ff = J G⁻¹ J the FTS far field of `fibersim.stokesian`, R_1 a lone bead with the walls, R_2 a free pair.
+R_ff = J G⁻¹ J the FTS far field of `fibersim.hydro.stokesian`, R_1 a lone bead with the walls, R_2 a free pair.
 Since R_SD = R_ff + L (L: `stokesian.sd_lubrication`), the whole-fiber far field cancels and
 ``R_MBSD = L + R_mb − Σ_i (…) − Σ_pairs (…)``. Every one-body (bead and walls) and free two-body term stays
 ``sd``'s (exact near contact, FTS far field beyond); what changes is the part of three beads and more, and
@@ -37,7 +37,8 @@ from functools import cache
 import numba as nb
 import numpy as np
 
-from .flow import bead_ambient_strain, bead_free_stream
+from ..flow import bead_ambient_strain, bead_free_stream
+from ..units import BEAD_RADIUS, MU0, VISCOSITY
 from .lubrication import STRAIN_BASIS
 from .rpy import translational_mobility
 from .stokesian import (
@@ -48,7 +49,6 @@ from .stokesian import (
     sd_lubrication,
     uo_rows,
 )
-from .units import BEAD_RADIUS, MU0, VISCOSITY
 
 _A = BEAD_RADIUS
 _PE = np.pi * VISCOSITY
@@ -130,7 +130,7 @@ def shell(n_blobs: int) -> tuple[np.ndarray, float]:
 
 def rigid_maps(offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For one shell: K (3B, 6) mapping (U, Ω) to blob velocities, P (3B, 5) the blob velocities E_m q of the
-    five basis strains (`fibersim.lubrication.STRAIN_BASIS`)."""
+    five basis strains (`fibersim.hydro.lubrication.STRAIN_BASIS`)."""
     b = offsets.shape[0]
     k = np.zeros((3 * b, 6))
     for i in range(b):

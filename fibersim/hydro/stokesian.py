@@ -9,16 +9,16 @@ Following Durlofsky, Brady & Bossis (1987), the resistance matrix is
   beads (RPY level, force–torque–stresslet, with the monopole wall images of
   the ``fts`` level), ``[U − u∞; Ω − ω∞; E∞] = G [F; T; S]``, rewritten in
   Jeffrey–Onishi's sign convention by ``J`` (strain components negated);
-* ``R_2B,exact`` the exact two-sphere resistance (`fibersim.pair_lubrication`) and
+* ``R_2B,exact`` the exact two-sphere resistance (`fibersim.hydro.pair_lubrication`) and
   ``R_2B,∞`` the inverse of the same pair's free-space far-field grand
-  mobility (from its 22 scalar functions of r, `fibersim.pair_far_field`),
+  mobility (from its 22 scalar functions of r, `fibersim.hydro.pair_far_field`),
   switched off smoothly with the gap ``ξ = r/a − 2``;
 * ``R_wall,lub`` the sphere–wall near-field correction on the translational
   block (Brenner / Goldman–Cox–Brenner minus what the far field gives a lone
   bead there, `wall_lubrication`).
 
-With walls, every block of G carries both walls' images (`fibersim.wall_images`:
-the monopole's of `fibersim.rpy` and those of the torque, rotation, stresslet
+With walls, every block of G carries both walls' images (`fibersim.hydro.wall_images`:
+the monopole's of `fibersim.hydro.rpy` and those of the torque, rotation, stresslet
 and strain couplings), so far from contact this level is the far-field FTS
 level with all wall images; `fts` has the monopole's only.
 
@@ -32,7 +32,7 @@ apart (every pair beyond the cut-off, beads away from the walls) and without wal
 this is exactly the ``fts`` level.
 
 Ordering inside this module is bead-major: bead i owns rows 11 i … 11 i + 10 =
-(U 3, Ω 3, E 5), the strain in the 5-basis of `fibersim.stresslets`.
+(U 3, Ω 3, E 5), the strain in the 5-basis of `fibersim.hydro.stresslets`.
 """
 
 from __future__ import annotations
@@ -40,14 +40,14 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..flow import bead_ambient_strain, bead_free_stream
+from ..units import BEAD_RADIUS, MU0, VISCOSITY
 from . import lubrication as lub
 from . import pair_far_field as pff
 from . import pair_lubrication as plub
 from . import wall_lubrication as wlub
-from .flow import bead_ambient_strain, bead_free_stream
 from .rpy import translational_mobility
 from .stresslets import _basis_projections, stresslet_pair
-from .units import BEAD_RADIUS, MU0, VISCOSITY
 from .wall_images import add_wall_images, wall_image_block
 
 _A = BEAD_RADIUS
@@ -111,8 +111,8 @@ def _rotation_blocks(rx: float, ry: float, rz: float, of: np.ndarray, ot: np.nda
 def grand_mobility(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
     """Far-field grand mobility G (11N, 11N), bead-major, ``[U−u∞; Ω−ω∞; E∞] = G [F; T; S]``.
 
-    Symmetric positive definite. With ``walls`` every block carries both walls' images (`fibersim.rpy` for
-    U ← F, `fibersim.wall_images` for the rest).
+    Symmetric positive definite. With ``walls`` every block carries both walls' images (`fibersim.hydro.rpy` for
+    U ← F, `fibersim.hydro.wall_images` for the rest).
     """
     n = pos.shape[0]
     g = np.zeros((11 * n, 11 * n))
@@ -171,7 +171,7 @@ def _flip_strain(r: np.ndarray) -> None:
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def pair_far_field_resistance(rvec: np.ndarray, out: np.ndarray) -> None:
     """R_2B,∞ (22, 22) of two beads at separation ``rvec`` (1 → 2): the inverse of their free-space grand
-    mobility, Jeffrey–Onishi convention, into ``out`` (what `fibersim.pair_far_field` tabulates)."""
+    mobility, Jeffrey–Onishi convention, into ``out`` (what `fibersim.hydro.pair_far_field` tabulates)."""
     two = np.zeros((2, 3))
     for k in range(3):
         two[1, k] = rvec[k]
@@ -229,7 +229,7 @@ def sd_resistance(pos: np.ndarray, walls: bool, h: float) -> np.ndarray:
 def _far_field_wall_resistance(z: float, out: np.ndarray) -> None:
     """Diagonal of the translational block of a lone bead's far-field resistance at height z above one wall.
 
-    The inverse of its 11 × 11 grand mobility with the wall's self images (`fibersim.wall_images`): what the
+    The inverse of its 11 × 11 grand mobility with the wall's self images (`fibersim.hydro.wall_images`): what the
     far-field part of R_SD already holds for that bead, and what the exact sphere–wall resistance replaces.
     """
     g = np.zeros((11, 11))
@@ -249,7 +249,7 @@ def wall_lubrication(z: float, h: float, out: np.ndarray) -> None:
     """Sphere–wall lubrication (3,) for the translational diagonal of R_SD: both walls, exact − far field.
 
     For each wall within ``wlub.WALL_EPS_OFF`` radii of gap: ``w(ε) [6πηa λ_exact(ε) − R_far(z)]`` with
-    Brenner's perpendicular and the Goldman–Cox–Brenner parallel factors (`fibersim.wall_lubrication`), ``R_far``
+    Brenner's perpendicular and the Goldman–Cox–Brenner parallel factors (`fibersim.hydro.wall_lubrication`), ``R_far``
     the lone bead's far-field resistance with all its self images, ``w`` the smooth switch-off.
     """
     out[:] = 0.0

@@ -1,7 +1,7 @@
 """Sphere–plane-wall lubrication: drag factors and the near-wall correction to a far-field resistance.
 
 For equal spheres of radius ``a`` in a fluid of viscosity ``eta`` (the model's defaults, as
-`fibersim.lubrication`); ``docs/lubrication.md`` §4 "Sphere–wall" explains the formulas and their accuracy.
+`fibersim.hydro.lubrication`); ``docs/lubrication.md`` §4 "Sphere–wall" explains the formulas and their accuracy.
 Drag factors lambda (``F = -6 pi eta a lambda U``) of the gap ``eps = delta/a``:
 
 * `brenner_perpendicular` (Brenner 1961, exact series) and `wall_perpendicular_exact`,
@@ -136,7 +136,7 @@ def wall_exact_factors_nb(eps, w_on, w_off, eps_min):
     """``(w, λ_perp, λ_par)`` at the gap ``eps`` (clamped at ``eps_min``): the smooth switch-off weight and the
     exact perpendicular (Brenner) and parallel (`wall_parallel_approx`) drag factors; (0, 0, 0) beyond ``w_off``.
     What a far-field model's own sphere–wall resistance is replaced by (`wall_lubrication_coefficients_nb`,
-    `fibersim.stokesian.wall_lubrication`)."""
+    `fibersim.hydro.stokesian.wall_lubrication`)."""
     if eps < eps_min:
         eps = eps_min
     w = smooth_cutoff(eps, w_on, w_off)

@@ -3,7 +3,7 @@
 This module is a slow, readable reference used by the tests to check the fast
 (numba) hydrodynamic kernels. It is not used by the simulations themselves.
 
-Conventions (those of ``docs/fts_overlap.md`` and the reference sheet
+Conventions (those of ``docs/derivations/fts_overlap.md`` and the reference sheet
 ``fts-couplings.md``): two spheres of radius ``a`` in fluid of viscosity
 ``eta``, ``r_vec = r_i - r_j``, ``r = |r_vec|``, ``e = r_vec / r``.
 ``S`` is the stresslet of a bead, ``E`` the (Faxen-averaged) rate of strain;
@@ -26,7 +26,7 @@ with, for the scalar coefficient functions returned by ``pair_coefficients``,
 
 For ``r >= 2a`` these are the far-field (Faxen-corrected) RPY-level forms;
 for ``0 < r < 2a`` they are the overlap forms obtained by averaging the Stokes
-Green's function over the two sphere surfaces (see docs/fts_overlap.md and
+Green's function over the two sphere surfaces (see docs/derivations/fts_overlap.md and
 scripts/derive_fts_overlap.py, which derives and checks them). Both branches
 and their first derivatives are continuous at ``r = 2a``.
 
@@ -204,7 +204,7 @@ def grand_matrix(positions, a, eta):
 
 
 # ---------------------------------------------------------------------------
-# rotational couplings (torque T, angular velocity Omega); docs/rotation_couplings.md
+# rotational couplings (torque T, angular velocity Omega); docs/derivations/rotation_couplings.md
 # ---------------------------------------------------------------------------
 
 
@@ -251,7 +251,7 @@ def rotation_blocks(r_vec, a, eta):
     stresslet on ``BASIS``). For r >= 2a:
     ``Omega_i = F_j x e / (8 pi eta r^2) + (3 e e - I) T_j / (16 pi eta r^3)
     + 3 e x (S_j.e) / (8 pi eta r^3)``; for r < 2a the overlap forms of
-    docs/rotation_couplings.md. The reciprocal blocks are
+    docs/derivations/rotation_couplings.md. The reciprocal blocks are
     ``M_UT_ij = M_OF_ji^T`` (= ``M_OF_ij``) and ``M_ET_ij = -M_OS_ji^T``.
     """
     r_vec = np.asarray(r_vec, dtype=float).reshape(3)

@@ -34,11 +34,11 @@ import numpy as np
 from numba import types
 from numba.extending import overload
 
-from .flow import bead_ambient_strain, bead_free_stream
-from .levels import LEVELS
+from ..flow import bead_ambient_strain, bead_free_stream
+from ..levels import LEVELS
+from ..units import MU0
 from .rpy import translational_mobility
 from .stresslets import cholesky_solve, forward_substitute, stresslet_matrices
-from .units import MU0
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

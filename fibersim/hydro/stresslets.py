@@ -25,7 +25,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .units import BEAD_RADIUS, VISCOSITY
+from ..units import BEAD_RADIUS, VISCOSITY
 
 _A = BEAD_RADIUS
 _C = 3.0 / (8.0 * np.pi * VISCOSITY)

@@ -9,8 +9,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .model import FiberModel, ParameterError
-from .plane_runs import Budget, get_budget
+from ..model import FiberModel, ParameterError
+from .runs import Budget, get_budget
 
 # ---------------------------------------------------------------------------
 # results
@@ -145,7 +145,7 @@ FINDER_DEFAULTS: dict[str, float] = {
 
 def run_settings(budget: str | Budget, **model_kw: float) -> dict:
     """What a cell's result depends on besides (N, A, walls, level): fibersim version, h, k, l0, rtol, atol, budget."""
-    from . import __version__
+    from .. import __version__
 
     unknown = set(model_kw) - set(FINDER_DEFAULTS)
     if unknown:

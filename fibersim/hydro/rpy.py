@@ -25,7 +25,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .units import BEAD_RADIUS, MU0, VISCOSITY
+from ..units import BEAD_RADIUS, MU0, VISCOSITY
 
 _A = BEAD_RADIUS
 _C8 = 1.0 / (8.0 * np.pi * VISCOSITY)  # 1/(8πη)

@@ -55,7 +55,7 @@ def _n10(name: str) -> tuple[float, tuple[float, float]]:
     return float(t["estimate"]), (float(t["lo"]), float(t["hi"]))
 
 
-#: Γ0 and Γ1 for N = 10 with walls, read from the shipped thresholds.json (`fibersim.planes.estimate_thresholds`
+#: Γ0 and Γ1 for N = 10 with walls, read from the shipped thresholds.json (`fibersim.planes.results.estimate_thresholds`
 #: over the shipped table: the cut in Γ misclassifying the fewest stable planes; the range is the pair of measured
 #: Γ around it). The paper: 36 ≤ Γ0 ≤ 42 and 260 < Γ1 < 298.
 GAMMA0, GAMMA0_RANGE = _n10("gamma0")

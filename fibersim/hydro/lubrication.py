@@ -20,7 +20,7 @@ the formulas, conventions, sources and accuracy. Contents:
      of the near field a far-field (RPY-level) resistance cannot represent.
 
 The matrices built from them (two-sphere resistance, lubrication corrections) are in
-`fibersim.pair_lubrication`, the sphere–wall corrections in `fibersim.wall_lubrication`.
+`fibersim.hydro.pair_lubrication`, the sphere–wall corrections in `fibersim.hydro.wall_lubrication`.
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ import numba as nb
 import numpy as np
 
 try:  # the model's units (docs/model.md §1); fall back to the same values
-    from .units import BEAD_RADIUS as _A_DEFAULT
-    from .units import VISCOSITY as _ETA_DEFAULT
+    from ..units import BEAD_RADIUS as _A_DEFAULT
+    from ..units import VISCOSITY as _ETA_DEFAULT
 except ImportError:  # pragma: no cover
     _A_DEFAULT = 0.5
     _ETA_DEFAULT = 1.0 / math.pi
@@ -117,7 +117,7 @@ STRAIN_BASIS = _make_strain_basis()
 # series data
 # --------------------------------------------------------------------------------------
 
-_DATA = Path(__file__).with_name("data") / "lubrication_series.txt"
+_DATA = Path(__file__).resolve().parents[1] / "data" / "lubrication_series.txt"
 _FAMILIES = ("XA", "YA", "YB", "YC", "XG", "YG", "YH", "XM", "YM", "ZM")
 
 # (family, parity, sign) of each series function: F = sign * sum_{m = parity mod 2} c_m u^m

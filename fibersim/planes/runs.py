@@ -4,7 +4,7 @@ A `RunSpec` is one simulation segment (a fresh start at ``z0`` or a continuation
 until a number of flips, a time cap, a wall contact or leaving the channel range, and returns a
 `RunResult` with its flips. `SyntheticMap` stands in for `execute_run` with a prescribed flip-to-flip
 map (tests, demonstrations). A `Chain` strings a trajectory's segments together. A `Budget` says how
-much simulation the finder (`fibersim.planes`) may spend on one cell.
+much simulation the finder (`fibersim.planes.finder`) may spend on one cell.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .model import FiberModel, ParameterError
+from ..model import FiberModel, ParameterError
 
 #: a no-wall run whose z_f falls below this has left the channel range ("out")
 Z_OUT = -1.0
@@ -147,7 +147,7 @@ class RunResult:
 
 def execute_run(spec: RunSpec) -> RunResult:
     """Run one segment until ``n_flips`` flips, ``t_max`` time, a wall contact or leaving the range."""
-    from .simulation import Simulation, SimulationError
+    from ..simulation import Simulation, SimulationError
 
     start = time.perf_counter()
     model = spec.model()
