@@ -3,7 +3,7 @@
 ``Explorer()`` is the whole explorer for one browser session or one notebook cell. Its model controls
 (``N``, ``A``, ``z0``, ``tilt``, ``walls``, ``hydrodynamics``) are `fibersim.FiberModel`'s declarations;
 changing one restarts the fiber. Each fiber is a shared `app.runner.Run`, computed in a thread of its
-own; while playing, a periodic callback (``pn.state.add_periodic_callback``) moves the shown time on by
+own; while playing, a periodic callback (Panel's ``PeriodicCallback``) moves the shown time on by
 ``speed`` × the time since the last frame — never past what is computed — and sends the frame under
 ``pn.io.hold()``: the beads at that time and the trace samples since the last frame (`app.plots.Figures`).
 Going back (Reset with the same parameters, a second viewer of the same fiber) replays what is computed.
@@ -221,8 +221,11 @@ class Explorer(pn.viewable.Viewer):
         if self._callback is not None or self._closed:
             return
         self._last_tick = None
+        # Panel's periodic callback, in the background: a frame does not mark the page busy (each busy change
+        # would reach every session's busy indicator)
+        self._callback = pn.io.PeriodicCallback(callback=self.tick, period=FRAME_MS, background=True)
         try:
-            self._callback = pn.state.add_periodic_callback(self.tick, period=FRAME_MS)
+            self._callback.start()
         except Exception:  # no event loop (a plain script): call tick() yourself
             self._callback = None
 

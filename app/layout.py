@@ -9,7 +9,8 @@ from functools import partial
 
 import panel as pn
 import param
-from bokeh.models import CustomJSTickFormatter
+from bokeh.models import Button as BokehButton
+from bokeh.models import CustomJS, CustomJSTickFormatter
 
 
 def log_slider(
@@ -37,6 +38,14 @@ def log_slider(
     return slider
 
 
+def slider_and_input(ex, name: str, label: str, step: float) -> tuple[pn.widgets.FloatSlider, pn.widgets.FloatInput]:
+    """A slider over the parameter's softbounds and a box to type any value, both bound to ``ex.param[name]``."""
+    w = pn.widgets
+    slider = w.FloatSlider.from_param(ex.param[name], label=label, step=step, sizing_mode="stretch_width")
+    box = w.FloatInput.from_param(ex.param[name], name="", step=step, width=90, margin=(0, 10, 5, 10))
+    return slider, box
+
+
 def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, pn.widgets.FileDownload]:
     """The control column of explorer ``ex``, and its two NetCDF downloads (renamed when ``model_keys`` change)."""
     w = pn.widgets
@@ -62,15 +71,17 @@ def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, 
         twin_download.filename = ex.filename(1)
 
     ex.param.watch(names, list(model_keys))
-    png = w.Button(label="⬇ plots (PNG)", color="primary", css_classes=["fs-png"], **sw)
-    png.js_on_click(code=PNG_JS)
+    # a Bokeh button with its JavaScript on the model itself (Panel's js_on_click keeps a process-wide registry)
+    png_button = BokehButton(label="⬇ plots (PNG)", button_type="primary", sizing_mode="stretch_width")
+    png_button.js_on_event("button_click", CustomJS(code=PNG_JS))
+    png = pn.pane.Bokeh(png_button, css_classes=["fs-png"], **sw)
     column = pn.Column(
         w.Select.from_param(ex.param.preset, label="preset: the paper's cases", **sw),
         pn.Row(*buttons),
         w.IntSlider.from_param(ex.param.N, label="beads N", css_classes=["fs-n"], **sw),
         log_slider(ex, "A", "bending stiffness A", *ex.param.A.softbounds, 3),
-        w.EditableFloatSlider.from_param(ex.param.z0, label="initial height z0", step=0.1, **sw),
-        w.EditableFloatSlider.from_param(ex.param.tilt, label="initial tilt (degrees)", step=0.5, **sw),
+        *slider_and_input(ex, "z0", "initial height z0", 0.1),
+        *slider_and_input(ex, "tilt", "initial tilt (degrees)", 0.5),
         w.Checkbox.from_param(ex.param.walls, label="walls at z = 0 and z = h = 50"),
         pn.pane.Markdown("hydrodynamics", margin=(0, 10)),
         w.RadioButtonGroup.from_param(ex.param.hydrodynamics, **sw),

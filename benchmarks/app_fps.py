@@ -134,7 +134,7 @@ def client(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
     import panel.models  # noqa: F401  (Panel's Bokeh models, for the client's copy of the page)
     import psutil
     from bokeh.client import pull_session
-    from bokeh.events import ButtonClick
+    from bokeh.events import ButtonClick, DocumentReady
     from bokeh.models import Button
 
     port = free_port()
@@ -147,6 +147,7 @@ def client(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
             session = pull_session(url=f"http://127.0.0.1:{port}/app", arguments=args)
             thread = threading.Thread(target=session._loop_until_closed, daemon=True)
             thread.start()
+            session.document.callbacks.send_event(DocumentReady())  # as BokehJS does once the page is shown
             play = next(m for m in session.document.models if isinstance(m, Button) and "fs-play" in m.css_classes)
             session.document.callbacks.send_event(ButtonClick(play))
             time.sleep(2.0)

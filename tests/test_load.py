@@ -196,6 +196,7 @@ class Client:
 
     def __init__(self, url: str, arguments: dict[str, str]):
         from bokeh.client import pull_session
+        from bokeh.events import DocumentReady
         from bokeh.models import Button
 
         self.session = pull_session(url=url, arguments=arguments)  # the app reads them as URL parameters
@@ -214,6 +215,8 @@ class Client:
         # the session's IOLoop runs in this thread until the connection closes (bokeh's own test helper)
         self.thread = threading.Thread(target=self.session._loop_until_closed, daemon=True)
         self.thread.start()
+        # what BokehJS sends once the page is shown: Panel starts the session's periodic callbacks on it
+        self.session.document.callbacks.send_event(DocumentReady())
 
     def _changed(self, message) -> None:
         self.changes += 1
