@@ -37,7 +37,7 @@ depends on, the Γ thresholds of a table).
 from __future__ import annotations
 
 from collections.abc import Callable, Generator, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -123,6 +123,201 @@ def check_map_range(map_range, N: int, walls: bool, h: float = 50.0, l0: float =
     return lo, hi
 
 
+@dataclass
+class _Search:
+    """The finder's state: its budget, the settings every run shares and every chain of runs so far."""
+
+    budget: Budget
+    walls: bool
+    common: dict
+    chains: list[Chain] = field(default_factory=list)
+
+    def fresh(self, z0: float, purpose: str, n_flips: int, walls: bool | None = None) -> RunSpec:
+        """A run from the straight start at ``z0``, the first of a new chain."""
+        ch = Chain(len(self.chains), z0, purpose)
+        self.chains.append(ch)
+        walls = self.walls if walls is None else walls
+        return RunSpec(
+            walls=walls, z0=float(z0), n_flips=n_flips, t_max=self.budget.max_time, purpose=purpose, chain=ch.id,
+            **self.common,
+        )  # fmt: skip
+
+    @staticmethod
+    def cont(ch: Chain, n_flips: int) -> RunSpec:
+        """The continuation of chain ``ch`` by ``n_flips`` flips."""
+        last = ch.last
+        return replace(
+            last.spec, positions=last.positions, time=last.t_final, n_flips=n_flips, purpose=ch.purpose, chain=ch.id
+        )
+
+    def absorb(self, results: list[RunResult]) -> None:
+        """Append each result to its chain."""
+        for r in results:
+            self.chains[r.spec.chain].add(r)
+
+    def map_points(self) -> list[tuple[float, float, int]]:
+        """The map's drift points (z, drift per flip, chain id), sorted by z."""
+        pts = []
+        for ch in self.chains:
+            if ch.purpose in ("map", "refine") and ch.segments:
+                dp = ch.drift_point()
+                if dp is not None:
+                    pts.append((dp[0], dp[1], ch.id))
+        return sorted(pts)
+
+
+@dataclass
+class _Sides:
+    """The planes at the map's zeros and the runs that confirm them (step 3) and check their mode (step 4)."""
+
+    planes: list[Plane] = field(default_factory=list)
+    pairs: dict[int, list[tuple[Plane, dict]]] = field(default_factory=dict)  #: rescued pairs' planes and zeros
+    confirm: list[tuple[Plane, Chain, Chain]] = field(default_factory=list)  #: (plane, lower side, upper side)
+    checks: list[tuple[Plane, Chain, Chain]] = field(default_factory=list)  #: (plane, no-wall run below, above)
+    first_batch: list[RunSpec] = field(default_factory=list)
+
+
+def _map(s: _Search, lo: float, hi: float) -> Generator[list[RunSpec], list[RunResult], list]:
+    """Step 1 and the brackets' refinement of step 2: map runs over ``lo … hi``, then runs at the interpolated
+    zeros; returns the drift points."""
+    b = s.budget
+    s.absorb((yield [s.fresh(z, "map", b.map_flips) for z in np.linspace(lo, hi, b.n_grid)]))
+    for _ in range(b.n_refine):
+        pts = s.map_points()
+        if len(pts) < 2:
+            break
+        specs = []
+        for zr in find_zeros([p[0] for p in pts], [p[1] for p in pts]):
+            za, zb = zr["lo"], zr["hi"]
+            if zb - za < b.min_bracket:
+                continue
+            znew = min(max(zr["z"], za + 0.2 * (zb - za)), zb - 0.2 * (zb - za))
+            specs.append(s.fresh(znew, "refine", b.map_flips))
+        if not specs:
+            break
+        s.absorb((yield specs))
+    return s.map_points()
+
+
+def _crossings(s: _Search, pts: list) -> tuple[list[dict], dict[float, int]]:
+    """Step 2: the map's zeros (close stable/unstable pairs cancelled, unless rescued) and each point's chain."""
+    cancelled: list[list[dict]] = []
+    zeros = find_zeros([p[0] for p in pts], [p[1] for p in pts], merge=s.budget.min_bracket, cancelled=cancelled)
+    by_z = {p[0]: p[2] for p in pts}
+    # a close stable/unstable pair whose stable zero lies between irregular runs is not taken for a blip: there
+    # the map's drift is noisy and an irregular attractor can sit closer to its separatrix than min_bracket;
+    # its confirmation decides (`_confirmed_pairs`)
+    for index, pair in enumerate(cancelled):
+        stable_zero = next(zr for zr in pair if zr["stability"] == "stable")
+        if all(irregular_chain(s.chains[by_z[stable_zero[end]]]) for end in ("lo", "hi")):
+            zeros += [{**zr, "pair": index} for zr in pair]
+    zeros.sort(key=lambda zr: zr["z"])
+    return zeros, by_z
+
+
+def _plan_sides(s: _Search, zeros: list[dict], by_z: dict[float, int], A: float, h: float) -> _Sides:
+    """A plane at each zero; for a stable one, the first runs of its two sides and of its mode check."""
+    b, out = s.budget, _Sides()
+    for zr in zeros:
+        gamma = (h / 2 - zr["z"]) / A
+        half = (zr["hi"] - zr["lo"]) / 2
+        if zr["stability"] == "unstable":
+            plane = Plane(zr["z"], half, "unstable", None, gamma, runs=[by_z[zr["lo"]], by_z[zr["hi"]]])
+            out.planes.append(plane)
+            if "pair" in zr:
+                out.pairs.setdefault(zr["pair"], []).append((plane, zr))
+            continue
+        plane = Plane(zr["z"], half, "stable", None, gamma)
+        out.planes.append(plane)
+        if "pair" in zr:
+            out.pairs.setdefault(zr["pair"], []).append((plane, zr))
+        sides = []
+        for zend in (zr["lo"], zr["hi"]):
+            ch = s.chains[by_z[zend]]
+            if ch.last.alive:
+                side = Chain(len(s.chains), ch.z0, "confirm", list(ch.segments))
+                s.chains.append(side)
+                out.first_batch.append(s.cont(side, b.round_flips))
+            else:
+                out.first_batch.append(s.fresh(zend, "confirm", b.round_flips))
+                side = s.chains[-1]
+            sides.append(side)
+        out.confirm.append((plane, sides[0], sides[1]))
+        if s.walls and b.mode_check:
+            w = max(2.0, 0.2 * zr["z"])
+            z_up = min(zr["z"] + w, h / 2 - 1.0)
+            out.first_batch.append(s.fresh(zr["z"] - w, "mode-check", b.map_flips, walls=False))
+            out.first_batch.append(s.fresh(max(z_up, zr["z"] + 0.25), "mode-check", b.map_flips, walls=False))
+            out.checks.append((plane, s.chains[-2], s.chains[-1]))
+    return out
+
+
+def _centreline(pts: list, hi: float, full_hi: float, h: float) -> Plane | None:
+    """The centreline as a stable plane when the map's top point still drifts up there, else None."""
+    top = pts[-1] if pts else None
+    if top is not None and top[1] > 0 and top[0] >= hi - 1.0 and hi >= full_hi:
+        return Plane(h / 2, h / 2 - top[0], "stable", None, 0.0, runs=[top[2]], note="drift towards the centreline")
+    return None
+
+
+def _confirm(s: _Search, sides: _Sides) -> Generator[list[RunSpec], list[RunResult], None]:
+    """Step 3: the first batch, then rounds continuing both sides of each plane not yet settled."""
+    b = s.budget
+    if not sides.first_batch:
+        return
+    s.absorb((yield sides.first_batch))
+    for _ in range(b.max_rounds - 1):
+        batch = []
+        for _plane, lower, upper in sides.confirm:
+            if settled(lower, upper, b):
+                continue
+            batch += [s.cont(ch, b.round_flips) for ch in (lower, upper) if ch.last.alive]
+        if not batch:
+            break
+        s.absorb((yield batch))
+
+
+def _classify(s: _Search, sides: _Sides, h: float, A: float) -> list[Plane]:
+    """Steps 3 and 4: each stable plane's z_c, error and irregularity from its sides, then its mode."""
+    for plane, lower, upper in sides.confirm:
+        finish_plane(plane, lower, upper, s.budget, h, A)
+    planes = _confirmed_pairs(sides.planes, sides.pairs, s.budget.min_bracket)
+    for plane, c1, c2 in sides.checks:
+        d1, d2 = c1.drift_point(), c2.drift_point()
+        out1 = c1.last.event == "out"
+        plane.no_wall_match = bool(d1 is not None and d2 is not None and not out1 and d1[1] > 0 and d2[1] < 0)
+        plane.runs += [c1.id, c2.id]
+    for plane in planes:
+        if plane.stability != "stable" or plane.note:
+            continue
+        if plane.irregularity > IRREGULARITY_THRESHOLD:
+            plane.mode = 3
+        elif not s.walls:
+            plane.mode = 2
+        elif plane.no_wall_match is not None:
+            plane.mode = 2 if plane.no_wall_match else 1
+    return planes
+
+
+def _verdict(s: _Search, planes: list[Plane], pts: list, lo: float, full_lo: float) -> tuple[str, str]:
+    """The result's status ('ok', 'out' or 'none') and message, with the runs stopped on a fault."""
+    stable = [p for p in planes if p.stability == "stable"]
+    map_chains = [c for c in s.chains if c.purpose in ("map", "refine") and c.segments]
+    went_out = any(c.last.event == "out" for c in map_chains)
+    if stable:
+        status, message = "ok", f"{len(stable)} stable plane(s)"
+    elif not s.walls and (went_out or (pts and pts[0][1] < 0 and lo <= full_lo)):
+        status, message = "out", "no plane: fibers leave the channel range"
+    else:
+        status = "none"
+        message = "no plane found" + (f" (lowest drift {pts[0][1]:+.4f} at z = {pts[0][0]:.2f})" if pts else "")
+    faulted = [c for c in s.chains if c.segments and c.last.event == "error"]
+    if faulted:
+        n_runs = sum(1 for c in s.chains if c.segments)
+        message += f"; {len(faulted)} of {n_runs} runs stopped on a fault: {faulted[0].last.message}"
+    return status, message
+
+
 def plane_finder(
     N: int,
     A: float,
@@ -144,166 +339,25 @@ def plane_finder(
     b = get_budget(budget)
     check_hydrodynamics(hydrodynamics)
     FiberModel(N=N, A=A, z0=h / 4, walls=walls, hydrodynamics=hydrodynamics, h=h, k=k, l0=l0).validate()
-    common = dict(N=N, A=A, hydrodynamics=hydrodynamics, h=h, k=k, l0=l0, rtol=rtol, atol=atol)
-    chains: list[Chain] = []
-
-    def fresh(z0: float, purpose: str, n_flips: int, walls_: bool = walls) -> RunSpec:
-        ch = Chain(len(chains), z0, purpose)
-        chains.append(ch)
-        return RunSpec(
-            walls=walls_, z0=float(z0), n_flips=n_flips, t_max=b.max_time, purpose=purpose, chain=ch.id, **common
-        )
-
-    def cont(ch: Chain, n_flips: int) -> RunSpec:
-        last = ch.last
-        return replace(
-            last.spec, positions=last.positions, time=last.t_final, n_flips=n_flips, purpose=ch.purpose, chain=ch.id
-        )
-
-    def absorb(results: list[RunResult]) -> None:
-        for r in results:
-            chains[r.spec.chain].add(r)
-
-    def map_points() -> list[tuple[float, float, int]]:
-        pts = []
-        for ch in chains:
-            if ch.purpose in ("map", "refine") and ch.segments:
-                dp = ch.drift_point()
-                if dp is not None:
-                    pts.append((dp[0], dp[1], ch.id))
-        return sorted(pts)
-
+    s = _Search(b, walls, dict(N=N, A=A, hydrodynamics=hydrodynamics, h=h, k=k, l0=l0, rtol=rtol, atol=atol))
     full_lo, full_hi = z_range(N, walls, h, l0)
     lo, hi = (full_lo, full_hi) if map_range is None else check_map_range(map_range, N, walls, h, l0)
-    # 1. the map
-    absorb((yield [fresh(z, "map", b.map_flips) for z in np.linspace(lo, hi, b.n_grid)]))
-    # 2. refine brackets
-    for _ in range(b.n_refine):
-        pts = map_points()
-        if len(pts) < 2:
-            break
-        specs = []
-        for zr in find_zeros([p[0] for p in pts], [p[1] for p in pts]):
-            za, zb = zr["lo"], zr["hi"]
-            if zb - za < b.min_bracket:
-                continue
-            znew = min(max(zr["z"], za + 0.2 * (zb - za)), zb - 0.2 * (zb - za))
-            specs.append(fresh(znew, "refine", b.map_flips))
-        if not specs:
-            break
-        absorb((yield specs))
-    pts = map_points()
-    cancelled: list[list[dict]] = []
-    zeros = find_zeros([p[0] for p in pts], [p[1] for p in pts], merge=b.min_bracket, cancelled=cancelled)
-    by_z = {p[0]: p[2] for p in pts}
-    # a close stable/unstable pair whose stable zero lies between irregular runs is not taken for a blip: there
-    # the map's drift is noisy and an irregular attractor can sit closer to its separatrix than min_bracket;
-    # its confirmation decides (`_confirmed_pairs`)
-    for k, pair in enumerate(cancelled):
-        stable_zero = next(zr for zr in pair if zr["stability"] == "stable")
-        if all(irregular_chain(chains[by_z[stable_zero[end]]]) for end in ("lo", "hi")):
-            zeros += [{**zr, "pair": k} for zr in pair]
-    zeros.sort(key=lambda zr: zr["z"])
-    pairs: dict[int, list[tuple[Plane, dict]]] = {}  # the rescued pairs' planes and zeros
-
-    # 3. confirmation (and the mode check) for every stable zero
-    planes: list[Plane] = []
-    confirm = []  # (plane, lower chain, upper chain)
-    checks = []  # (plane, chain at z - w, chain at z + w)
-    first_batch = []
-    for zr in zeros:
-        gamma = (h / 2 - zr["z"]) / A
-        if zr["stability"] == "unstable":
-            planes.append(
-                Plane(
-                    zr["z"], (zr["hi"] - zr["lo"]) / 2, "unstable", None, gamma, runs=[by_z[zr["lo"]], by_z[zr["hi"]]]
-                )
-            )
-            if "pair" in zr:
-                pairs.setdefault(zr["pair"], []).append((planes[-1], zr))
-            continue
-        plane = Plane(zr["z"], (zr["hi"] - zr["lo"]) / 2, "stable", None, gamma)
-        planes.append(plane)
-        if "pair" in zr:
-            pairs.setdefault(zr["pair"], []).append((plane, zr))
-        sides = []
-        for zend in (zr["lo"], zr["hi"]):
-            ch = chains[by_z[zend]]
-            if ch.last.alive:
-                side = Chain(len(chains), ch.z0, "confirm", list(ch.segments))
-                chains.append(side)
-                first_batch.append(cont(side, b.round_flips))
-            else:
-                first_batch.append(fresh(zend, "confirm", b.round_flips))
-                side = chains[-1]
-            sides.append(side)
-        confirm.append((plane, sides[0], sides[1]))
-        if walls and b.mode_check:
-            w = max(2.0, 0.2 * zr["z"])
-            z_up = min(zr["z"] + w, h / 2 - 1.0)
-            first_batch.append(fresh(zr["z"] - w, "mode-check", b.map_flips, walls_=False))
-            first_batch.append(fresh(max(z_up, zr["z"] + 0.25), "mode-check", b.map_flips, walls_=False))
-            checks.append((plane, chains[-2], chains[-1]))
-    top = pts[-1] if pts else None
-    if top is not None and top[1] > 0 and top[0] >= hi - 1.0 and hi >= full_hi:
-        planes.append(
-            Plane(h / 2, h / 2 - top[0], "stable", None, 0.0, runs=[top[2]], note="drift towards the centreline")
-        )
-    if first_batch:
-        absorb((yield first_batch))
-        for _ in range(b.max_rounds - 1):
-            batch = []
-            for _plane, a, c in confirm:
-                if settled(a, c, b):
-                    continue
-                batch += [cont(ch, b.round_flips) for ch in (a, c) if ch.last.alive]
-            if not batch:
-                break
-            absorb((yield batch))
-    for plane, a, c in confirm:
-        finish_plane(plane, a, c, b, h, A)
-    planes = _confirmed_pairs(planes, pairs, b.min_bracket)
-    for plane, c1, c2 in checks:
-        d1, d2 = c1.drift_point(), c2.drift_point()
-        out1 = c1.last.event == "out"
-        plane.no_wall_match = bool(d1 is not None and d2 is not None and not out1 and d1[1] > 0 and d2[1] < 0)
-        plane.runs += [c1.id, c2.id]
-    for plane in planes:
-        if plane.stability != "stable" or plane.note:
-            continue
-        if plane.irregularity > IRREGULARITY_THRESHOLD:
-            plane.mode = 3
-        elif not walls:
-            plane.mode = 2
-        elif plane.no_wall_match is not None:
-            plane.mode = 2 if plane.no_wall_match else 1
-
-    # 4. status, runs, tumbling
-    stable = [p for p in planes if p.stability == "stable"]
-    map_chains = [c for c in chains if c.purpose in ("map", "refine") and c.segments]
-    went_out = any(c.last.event == "out" for c in map_chains)
-    if stable:
-        status, message = "ok", f"{len(stable)} stable plane(s)"
-    elif not walls and (went_out or (pts and pts[0][1] < 0 and lo <= full_lo)):
-        status, message = "out", "no plane: fibers leave the channel range"
-    else:
-        status = "none"
-        message = "no plane found" + (f" (lowest drift {pts[0][1]:+.4f} at z = {pts[0][0]:.2f})" if pts else "")
-    faulted = [c for c in chains if c.segments and c.last.event == "error"]
-    if faulted:
-        n_runs = sum(1 for c in chains if c.segments)
-        message += f"; {len(faulted)} of {n_runs} runs stopped on a fault: {faulted[0].last.message}"
-    tumbling = _tumbling(chains, N, h, walls, b.tumbling_points)
-    seen: dict[int, dict] = {}
-    for ch in chains:
-        if ch.segments:
-            seen[ch.id] = ch.summary()
+    pts = yield from _map(s, lo, hi)
+    zeros, by_z = _crossings(s, pts)
+    sides = _plan_sides(s, zeros, by_z, A, h)
+    centre = _centreline(pts, hi, full_hi, h)
+    if centre is not None:
+        sides.planes.append(centre)
+    yield from _confirm(s, sides)
+    planes = _classify(s, sides, h, A)
+    status, message = _verdict(s, planes, pts, lo, full_lo)
+    segments = _unique_segments(s.chains)
     return PlanesResult(
         N=N, A=A, walls=walls, hydrodynamics=hydrodynamics, h=h, budget=b.name, status=status,
-        planes=sorted(planes, key=lambda p: p.z_c), runs=list(seen.values()),
-        map_points=[(p[0], p[1]) for p in pts], tumbling=tumbling, message=message,
-        wall_s=sum(s.wall_s for s in _unique_segments(chains)),
-        sim_time=sum(s.t_final - s.spec.time for s in _unique_segments(chains)),
+        planes=sorted(planes, key=lambda p: p.z_c), runs=[ch.summary() for ch in s.chains if ch.segments],
+        map_points=[(p[0], p[1]) for p in pts], tumbling=_tumbling(s.chains, N, h, walls, b.tumbling_points),
+        message=message, wall_s=sum(seg.wall_s for seg in segments),
+        sim_time=sum(seg.t_final - seg.spec.time for seg in segments),
         settings=run_settings(b, h=h, k=k, l0=l0, rtol=rtol, atol=atol),
         map_range=None if map_range is None else (lo, hi),
     )  # fmt: skip
