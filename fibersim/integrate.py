@@ -11,11 +11,11 @@ stiffness. Each stage is ``(I - γhJ) k_i = f(y + hΣα_ij k_j) + hJ Σγ_ij k_j
 Dense output is the cubic Hermite interpolant through (y_n, f_n, y_{n+1},
 f_{n+1}); flips (sign change of x_N - x_1) and wall contacts (a bead centre
 reaching z = a or z = h - a) are located by bisection on it. At the near-field
-levels (``sd`` and above) a step that would make two beads overlap by more than
-``OVERLAP_LIMIT`` (0.1 d) ends the run (``OVERLAP``): their lubrication keeps
-gaps open only down to what the tolerance resolves, and is evaluated at its
-smallest gap below that, so pressed beads creep into each other and the step
-shrinks as they do.
+levels (``sd`` and above) the force includes the contact repulsion between
+non-bonded beads (`fibersim.forces.contact_force`, model.md §2), since their
+lubrication is evaluated at its smallest gap for closer beads and cannot keep
+pressed beads apart alone; a step that would make two beads overlap by more
+than ``OVERLAP_LIMIT`` (0.1 d) ends the run (``OVERLAP``).
 
 The stepping loop (`stepper`) runs in numba and returns to Python only at
 output-buffer limits, events and the end time; each hydrodynamic level has its
@@ -30,10 +30,10 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .forces import elastic_force, elastic_stiffness
+from .forces import CONTACT_RANGE, CONTACT_STRENGTH, contact_force, contact_stiffness, elastic_force, elastic_stiffness
+from .hydro.velocity import bead_velocity, mobility_and_ambient
 from .levels import LEVELS, Level
 from .units import BEAD_RADIUS
-from .hydro.velocity import bead_velocity, mobility_and_ambient
 
 # ROS34PW2 (Rang & Angermann, BIT 45, 761, 2005), untransformed coefficients.
 GAMMA = 0.435866521508459
@@ -67,23 +67,31 @@ OVERLAP_LIMIT = -0.1
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def rhs(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> np.ndarray:
-    """Right-hand side f(y) (3N,) for flattened positions y (3N,); elastic = (k, l0, A)."""
+    """Right-hand side f(y) (3N,) for flattened positions y (3N,); elastic = (k, l0, A); at the near-field levels
+    the force includes the contact repulsion (`fibersim.forces.contact_force`)."""
     n = y.shape[0] // 3
     pos = y.reshape((n, 3))
     force = elastic_force(pos, elastic[0], elastic[1], elastic[2])
+    if NEAR_FIELD_AT_LEVEL[level]:
+        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
     return bead_velocity(pos, force, level, walls, h, flow).reshape(3 * n)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> tuple:
-    """f(y) (3N,) and the W-method Jacobian ``M K + ∂v0/∂r`` (3N, 3N)."""
+    """f(y) (3N,) and the W-method Jacobian ``M K + ∂v0/∂r`` (3N, 3N); K includes the contact stiffness at the
+    near-field levels."""
     n = y.shape[0] // 3
     pos = y.reshape((n, 3))
     k, l0, a_bend = elastic[0], elastic[1], elastic[2]
     m, u_amb = mobility_and_ambient(pos, level, walls, h, flow)
-    force = elastic_force(pos, k, l0, a_bend).reshape(3 * n)
-    f = u_amb + m @ force
-    jac = m @ elastic_stiffness(pos, k, l0, a_bend)
+    force = elastic_force(pos, k, l0, a_bend)
+    kmat = elastic_stiffness(pos, k, l0, a_bend)
+    if NEAR_FIELD_AT_LEVEL[level]:
+        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
+        contact_stiffness(pos, CONTACT_RANGE, CONTACT_STRENGTH, kmat)
+    f = u_amb + m @ force.reshape(3 * n)
+    jac = m @ kmat
     for i in range(n):
         jac[3 * i, 3 * i + 2] += flow[1] + 2.0 * flow[2] * pos[i, 2]
     return f, jac

@@ -57,9 +57,10 @@ class StepSizeCollapse(SimulationError):
 class BeadOverlap(SimulationError):
     """At a near-field level (``sd`` and above) a step would have overlapped two beads by more than 0.1 d.
 
-    Pair lubrication holds gaps open only down to what the tolerance resolves and is evaluated at its smallest
-    gap below that (`fibersim.lubrication.XI_MIN`), so beads pressed together creep into each other, and the step
-    shrinks as they do: strongly folded soft fibers, or springs much softer than the paper's for the bending.
+    Pair lubrication is evaluated at its smallest gap (`fibersim.hydro.lubrication.XI_MIN`) for closer beads, so
+    it alone cannot keep pressed beads apart; the contact repulsion (`fibersim.forces.contact_force`) keeps
+    non-bonded beads apart, the springs bonded ones. This is what gets past both: springs much softer than the
+    paper's for the bending, which press neighbours through.
     """
 
 
@@ -246,8 +247,8 @@ class Simulation:
         return (
             f"beads {i + 1} and {j + 1} were about to overlap by more than {-ig.OVERLAP_LIMIT:g} d at t = {t:.6g} "
             f"(by {-gap:.3g} d before the step): bending and flow press them together harder than the springs "
-            f"(k = {m.k:g}, l0 = {m.l0:g}) and the {m.hydrodynamics} lubrication hold them apart, which happens to "
-            "strongly folded soft fibers and to springs much softer than the paper's (k = 80) for the bending"
+            f"(k = {m.k:g}, l0 = {m.l0:g}), the contact repulsion and the {m.hydrodynamics} lubrication hold them "
+            "apart, which happens to springs much softer than the paper's (k = 80) for the bending"
         )
 
     def _joined(self, times_out: list, pos_out: list) -> tuple[np.ndarray, np.ndarray]:

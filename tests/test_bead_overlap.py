@@ -1,12 +1,12 @@
 """Beads pressed into each other at the near-field levels (docs/reliability.md §3, "Bead overlap").
 
-``sd`` and above evaluate pair lubrication at its smallest gap (1e-6) for closer or overlapping beads, so beads
-pressed together creep into each other and the step shrinks as they do. Before this check a finder cell with
-springs half the paper's (N = 10, A = 2, k = 40) crawled at a few t0/s for hours with bonds down to 0.46 d.
-Now a step that would overlap two beads by more than `OVERLAP_LIMIT` (0.1 d) stops the run with
-`fibersim.BeadOverlap`. Real configurations: that fiber from z0 = 5.795 (the finder's lowest map start),
-which stops at t ≈ 8900; and a strongly folded soft fiber with the paper's springs (N = 10, A = 0.01 from
-z0 = 12.5), whose end bead presses into bead 4 and stops at t ≈ 5500.
+``sd`` and above evaluate pair lubrication at its smallest gap (1e-6 a) for closer or overlapping beads, so
+lubrication alone cannot keep pressed beads apart. Non-bonded beads (|i − j| ≥ 2) are kept apart by the contact
+repulsion (model.md §2, `fibersim.forces.contact_force`): a strongly folded soft fiber with the paper's springs
+(N = 10, A = 0.01 from z0 = 12.5), whose end bead used to press 0.3 d into a non-neighbour and stop at t ≈ 5500,
+now runs with its gaps open. Bonded neighbours are left to the springs, and a step that would overlap two beads by
+more than `OVERLAP_LIMIT` (0.1 d) still stops the run with `fibersim.BeadOverlap`: springs half the paper's
+(N = 10, A = 2, k = 40 from z0 = 5.795, the finder's lowest map start) press neighbours through.
 """
 
 from __future__ import annotations
@@ -75,11 +75,38 @@ def test_the_papers_springs_keep_a_stiff_fibers_gaps_open_at_sd():
     assert 0.0005 < min_gap(ds.positions.values) < 0.01
 
 
-def test_a_strongly_folded_soft_fiber_stops_even_with_the_papers_springs():
+def nonbonded_gaps(positions: np.ndarray) -> np.ndarray:
+    """Smallest gap (d) between beads i, j with |i − j| ≥ 2, for each frame of positions (T, N, 3)."""
+    p = np.asarray(positions)
+    d = np.linalg.norm(p[:, :, None] - p[:, None], axis=-1) - 1.0
+    i, j = np.triu_indices(p.shape[1], 2)
+    return d[:, i, j].min(axis=1)
+
+
+def test_a_strongly_folded_soft_fiber_runs_past_where_it_used_to_overlap():
+    """N = 10, A = 0.01 at sd stopped at t ≈ 5500 with an end bead 0.3 d into a non-neighbour; now the contact
+    repulsion holds that gap open, inside its range, and the run goes on."""
+    from fibersim.forces import CONTACT_RANGE
+
     model = fs.FiberModel(N=10, A=0.01, z0=12.5, hydrodynamics="sd", rtol=1e-5, atol=1e-5)
-    with pytest.raises(fs.BeadOverlap, match=r"beads \d+ and 10 were about to overlap") as err:
-        fs.run(model, t_end=8000.0, dt_out=2.0)
-    assert 2000.0 < err.value.time < 8000.0
+    ds = fs.run(model, t_end=6000.0, dt_out=0.5)
+    assert ds.attrs["event"] == "t_end" and ds.time.values[-1] == 6000.0
+    gaps = nonbonded_gaps(ds.positions.values)
+    assert gaps.min() > 0.0  # no non-bonded overlap at any sample
+    assert gaps.min() < CONTACT_RANGE  # the fold did press beads into the repulsion's range
+    assert (gaps < CONTACT_RANGE).mean() > 0.01  # and held them there, not for an instant only
+    assert min_gap(ds.positions.values) > 0.0  # bonded neighbours kept apart by the springs
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1800)
+@pytest.mark.parametrize("n, a_bend", [(10, 0.01), (20, 0.05), (20, 0.01)])
+def test_the_soft_fibers_run_two_times_ten_to_the_four_t0_at_sd(n, a_bend):
+    """The soft fibers that overlapped 0.07–0.33 d run 2·10⁴ t0 with non-bonded overlaps far below the fault's."""
+    model = fs.FiberModel(N=n, A=a_bend, z0=12.5, hydrodynamics="sd", rtol=1e-5, atol=1e-5)
+    ds = fs.run(model, t_end=20000.0, dt_out=1.0)
+    assert ds.attrs["event"] == "t_end" and ds.time.values[-1] == 20000.0
+    assert nonbonded_gaps(ds.positions.values).min() > 0.1 * ig.OVERLAP_LIMIT  # within 0.01 d of contact at worst
 
 
 def folded(model: fs.FiberModel, lift: float) -> np.ndarray:
@@ -106,9 +133,9 @@ def test_the_far_field_levels_let_beads_overlap():
 
 
 def test_cli_run_exits_3_with_the_overlap_named(tmp_path, capsys):
-    out = tmp_path / "folded.nc"
-    args = ["run", "--N", "10", "--A", "0.01", "--z0", "12.5", "--hydro", "sd", "--rtol", "1e-5", "--atol", "1e-5"]
-    code = main([*args, "--t-end", "8000", "--quiet", "--out", str(out)])
+    out = tmp_path / "soft_springs.nc"
+    args = ["run", "--N", "10", "--A", "2", "--k", "40", "--z0", "5.795", "--hydro", "sd", "--rtol", "1e-5"]
+    code = main([*args, "--atol", "1e-5", "--t-end", "12000", "--quiet", "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 3
     lines = [ln for ln in err.splitlines() if ln.strip()]
