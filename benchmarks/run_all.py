@@ -41,6 +41,7 @@ import numpy as np  # noqa: E402
 
 import fibersim as fs  # noqa: E402
 from fibersim import integrate as ig  # noqa: E402
+from fibersim import levels as registry  # noqa: E402
 from fibersim.flow import poiseuille  # noqa: E402
 from fibersim.hydro.velocity import bead_velocity  # noqa: E402
 
@@ -53,7 +54,12 @@ from .timing import best_times, drive, load, machine, per_call  # noqa: E402
 warnings.filterwarnings("ignore", category=nb.NumbaPerformanceWarning)
 H = 50.0
 FLOW = poiseuille(H).coefficients
-LEVELS = {"rpy": 1, "fts": 2}
+#: every hydrodynamic level of the registry by name → code (the kernel section times each one asked for)
+LEVELS = {level.name: level.code for level in registry.LEVELS}
+#: the levels the kernel section times by default: the interacting ones the app offers
+DEFAULT_KERNEL_LEVELS = tuple(level.name for level in registry.LEVELS if level.live and level.name != "none")
+#: the levels `benchmarks.reference_numpy.velocity` implements: only these get a NumPy timing and agreement
+REFERENCE_LEVELS = ("none", "rpy", "fts")
 TARGETS = {
     "kernel_N20": 30.0,
     "accumulation": 20.0,
@@ -66,7 +72,8 @@ def log(msg: str) -> None:
 
 
 # ------------------------------------------------------------------ (a) kernel
-def bench_kernel(quick: bool) -> dict:
+def bench_kernel(quick: bool, levels: tuple[str, ...] = DEFAULT_KERNEL_LEVELS) -> dict:
+    """One velocity evaluation per level and N: the numba kernel, and the NumPy reference where there is one."""
     sizes = (5, 10, 20, 40)
     reps = 3 if quick else 7
     budget = 0.05 if quick else 0.15
@@ -74,35 +81,40 @@ def bench_kernel(quick: bool) -> dict:
     for n in sizes:
         pos = test_state(n)
         force = np.random.default_rng(n).standard_normal((n, 3))
-        for name, level in LEVELS.items():
-            u_nb = bead_velocity(pos, force, level, True, H, FLOW)
-            u_np = ref.velocity(pos, force, level, True, H, FLOW)
-            t_nb, t_np, ratios = [], [], []
-            for _ in range(reps):  # interleaved, so that both see the same load
-                a = per_call(lambda: bead_velocity(pos, force, level, True, H, FLOW), budget)  # noqa: B023
-                b = per_call(lambda: ref.velocity(pos, force, level, True, H, FLOW), budget)  # noqa: B023
-                t_nb.append(a)
-                t_np.append(b)
-                ratios.append(b / a)
-            rows.append(
-                {
-                    "N": n,
-                    "level": name,
-                    "numba_us_median": 1e6 * float(np.median(t_nb)),
-                    "numba_us_min": 1e6 * min(t_nb),
-                    "numpy_us_median": 1e6 * float(np.median(t_np)),
-                    "numpy_us_min": 1e6 * min(t_np),
-                    "ratio_median": float(np.median(ratios)),
-                    "ratio_of_mins": min(t_np) / min(t_nb),
-                    "agreement": float(np.max(np.abs(u_nb - u_np)) / np.max(np.abs(u_np))),
-                }
-            )
+        for name in levels:
+            rows.append(_kernel_row(n, name, LEVELS[name], pos, force, reps, budget))
             r = rows[-1]
+            if r["numpy_us_median"] is None:
+                log(f"  N={n:2d} {name}: numba {r['numba_us_median']:8.1f} us (no NumPy reference)")
+                continue
             log(
                 f"  N={n:2d} {name}: numba {r['numba_us_median']:8.1f} us, numpy {r['numpy_us_median']:9.1f} us, "
                 f"ratio {r['ratio_median']:6.1f} (mins {r['ratio_of_mins']:6.1f}), agree {r['agreement']:.1e}"
             )
     return {"rows": rows, "repeats": reps, "walls": True, "state": "profile_step.test_state(N), random forces"}
+
+
+def _kernel_row(n: int, name: str, level: int, pos: np.ndarray, force: np.ndarray, reps: int, budget: float) -> dict:
+    """Timings of one level at one N, interleaved with the NumPy reference's where it has one."""
+    u_nb = bead_velocity(pos, force, level, True, H, FLOW)
+    has_ref = name in REFERENCE_LEVELS
+    t_nb, t_np = [], []
+    for _ in range(reps):  # interleaved, so that both see the same load
+        t_nb.append(per_call(lambda: bead_velocity(pos, force, level, True, H, FLOW), budget))
+        if has_ref:
+            t_np.append(per_call(lambda: ref.velocity(pos, force, level, True, H, FLOW), budget))
+    row = {"N": n, "level": name, "numba_us_median": 1e6 * float(np.median(t_nb)), "numba_us_min": 1e6 * min(t_nb)}
+    row |= dict.fromkeys(("numpy_us_median", "numpy_us_min", "ratio_median", "ratio_of_mins", "agreement"))
+    if has_ref:
+        u_np = ref.velocity(pos, force, level, True, H, FLOW)
+        row.update(
+            numpy_us_median=1e6 * float(np.median(t_np)),
+            numpy_us_min=1e6 * min(t_np),
+            ratio_median=float(np.median([b / a for a, b in zip(t_nb, t_np, strict=True)])),
+            ratio_of_mins=min(t_np) / min(t_nb),
+            agreement=float(np.max(np.abs(u_nb - u_np)) / np.max(np.abs(u_np))),
+        )
+    return row
 
 
 # ------------------------------------------------------------------ (b) accumulation plane
@@ -398,6 +410,9 @@ def markdown(res: dict) -> str:
         "|---|---|---|---|---|",
     ]
     for r in a:
+        if r["numpy_us_median"] is None:
+            lines.append(f"| {r['N']} | {r['level']} | {r['numba_us_median']:.1f} | – | – |")
+            continue
         lines.append(
             f"| {r['N']} | {r['level']} | {r['numba_us_median']:.1f} | {r['numpy_us_median']:.0f} | "
             f"**{r['ratio_median']:.0f}×** |"
@@ -450,6 +465,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--z0", type=float, default=4.25, help="initial height for (b) (the issue's 4 hits the wall)")
     ap.add_argument("--rk4-full", action="store_true", help="run RK4 all the way to t_reach instead of extrapolating")
     ap.add_argument("--only", default="abcd", help="sections to run, e.g. 'ac'")
+    ap.add_argument(
+        "--levels", nargs="+", choices=list(LEVELS), default=list(DEFAULT_KERNEL_LEVELS),
+        help="hydrodynamic levels of (a), from the registry (default: the app's interacting levels)",
+    )  # fmt: skip
     ap.add_argument("--json", default=str(Path(__file__).parent / "results" / "last_run.json"))
     ap.add_argument("--markdown", action="store_true", help="print the tables for docs/performance.md")
     ap.add_argument("--project-cache", action="store_true", help="use fibersim's own numba cache (may be stale)")
@@ -465,7 +484,7 @@ def main(argv: list[str] | None = None) -> int:
     res["compile_s"] = time.perf_counter() - t0
     log(f"compile + first run: {res['compile_s']:.1f} s")
     sections = [
-        ("a", "kernel", lambda: bench_kernel(args.quick)),
+        ("a", "kernel", lambda: bench_kernel(args.quick, tuple(args.levels))),
         ("b", "accumulation", lambda: bench_accumulation(args.quick, args.z0, args.rk4_full)),
         ("c", "throughput", lambda: bench_throughput(args.quick)),
         ("d", "profile", lambda: bench_profile(args.quick)),
@@ -486,8 +505,9 @@ def main(argv: list[str] | None = None) -> int:
 
     summary = {}
     if "kernel" in res:
-        r20 = [r for r in res["kernel"]["rows"] if r["N"] == 20]
-        summary["kernel ratio at N = 20 (rpy, fts)"] = [round(r["ratio_median"], 1) for r in r20]
+        r20 = [r for r in res["kernel"]["rows"] if r["N"] == 20 and r["ratio_median"] is not None]
+        compared = ", ".join(r["level"] for r in r20)
+        summary[f"kernel ratio at N = 20 ({compared})"] = [round(r["ratio_median"], 1) for r in r20]
         summary["kernel target ≥ 30× met"] = all(r["ratio_median"] >= TARGETS["kernel_N20"] for r in r20)
     if "accumulation" in res:
         b = res["accumulation"]

@@ -30,8 +30,9 @@ import fibersim as fs
 from fibersim.hydro.velocity import mobility_and_ambient
 from fibersim.units import HYDRO_CODE
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import multiblob_reference as mb  # noqa: E402
+if not __package__:  # run as a file: the repository root makes `scripts` importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from scripts import multiblob_reference as mb  # noqa: E402
 
 SHEAR = fs.simple_shear(1.0).coefficients  # γ̇ = 1: rates below are in units of γ̇
 

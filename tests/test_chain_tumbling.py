@@ -4,16 +4,12 @@ obey what a body of revolution must."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import fibersim as fs
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-ct = pytest.importorskip("chain_tumbling")
+ct = pytest.importorskip("scripts.chain_tumbling")
 
 L0 = 1.01
 

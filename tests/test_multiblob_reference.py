@@ -3,18 +3,14 @@ must get right before their migration figures (docs/results.md §6) can be trust
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 import scipy.linalg as sla
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-mb = pytest.importorskip("multiblob_reference")
+from fibersim.hydro import pair_lubrication as plub
+from fibersim.units import VISCOSITY
 
-from fibersim.hydro import pair_lubrication as plub  # noqa: E402
-from fibersim.units import VISCOSITY  # noqa: E402
+mb = pytest.importorskip("scripts.multiblob_reference")
 
 PE = np.pi * VISCOSITY
 H = 50.0

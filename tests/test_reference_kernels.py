@@ -12,17 +12,12 @@ term against model.md's series, its coupled FTS solve against the sheet's
 two-sphere closed forms, its reciprocity, and its overlap forms' continuity.
 """
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not an installed package
-
-from benchmarks import reference_numpy as ref  # noqa: E402
-from fibersim.flow import QuadraticFlow, poiseuille  # noqa: E402
-from fibersim.hydro.velocity import bead_velocity, mobility_and_ambient  # noqa: E402
+from benchmarks import reference_numpy as ref
+from fibersim.flow import QuadraticFlow, poiseuille
+from fibersim.hydro.velocity import bead_velocity, mobility_and_ambient
 
 H = 50.0
 FLOW = poiseuille(H).coefficients

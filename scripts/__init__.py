@@ -1,0 +1,1 @@
+"""Validation runs, derivations and table makers; importable (``from scripts import multiblob_reference``)."""
