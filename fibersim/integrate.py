@@ -347,7 +347,7 @@ def stepper(
 
 # One stepper per hydrodynamic level, each compiled (and cached) alone: the level reaches `stepper` as a
 # compile-time constant (the closure's cell, which numba freezes as a literal and keys its cache on), so
-# `fibersim.velocity` compiles only that level's kernels. Made from the registry `fibersim.levels.LEVELS`.
+# `fibersim.hydro.velocity` compiles only that level's kernels. Made from the registry `fibersim.levels.LEVELS`.
 
 
 def _level_stepper(level: Level):

@@ -2,7 +2,7 @@
 
 Everything that lists or dispatches on the levels derives from `LEVELS`: the names and codes
 (`fibersim.units.HYDRO_LEVELS`, `HYDRO_CODE`), `FiberModel.hydrodynamics`, the near-field checks, the kernel
-tables and run-time dispatch of `fibersim.velocity`, the per-level compiled steppers of `fibersim.integrate`,
+tables and run-time dispatch of `fibersim.hydro.velocity`, the per-level compiled steppers of `fibersim.integrate`,
 `fibersim.compile_levels`, the command line's ``--hydro`` and the app's level selector. Adding a level is a
 record here plus the module with its two kernels.
 
@@ -22,7 +22,7 @@ class Level:
     code: int  #: the integer the compiled kernels dispatch on: its index in `LEVELS`
     near_field: bool  #: has pair lubrication (tolerance cap, bead-overlap check)
     live: bool  #: fast enough to watch live in the app
-    module: str  #: the ``fibersim`` module holding its kernels
+    module: str  #: the ``fibersim.hydro`` module holding its kernels
     mobility: str  #: ``(pos, walls, h, flow) -> (M (3N, 3N), U_amb (3N,))`` in ``module``
     velocity: str  #: ``(pos, force, walls, h, flow) -> U (N, 3)`` in ``module``
     description: str  #: one line: what the level adds (CLI help, docs' table)
