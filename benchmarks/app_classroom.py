@@ -52,13 +52,21 @@ def main(argv=None) -> int:
     t_end, last = rec["changes"][-1]
     t_mid, mid = next((t, c) for t, c in reversed(rec["changes"]) if t < args.seconds / 2)
     fps = [(b - a) / (t_end - t_mid) for a, b in zip(mid, last, strict=True)]  # the second half of the load
+    (t_a, first), end = rec["probes"][0], rec["probe_end"]
+    drawn = {tuple(e[:5]): e[5] for e in first["explorer_state"]}
+    t_b = rec["rss"][-1][0]
+    server_fps = sorted((e[5] - drawn[tuple(e[:5])]) / (t_b - t_a) for e in end["explorer_state"])
     lat = np.sort([x for x in rec["latency"] if np.isfinite(x)])
     rss = [r / 2**20 for t, r in rec["rss"] if t >= args.seconds / 3]
     after = rec["after"][-1][1]
     keys = {(f["N"], f["A"], f["z0"], slot) for f in viewers for slot in range(2 if f.get("side_by_side") else 1)}
     opened = rec["open_s"]
     print(f"{len(viewers)} viewers, {len(keys)} distinct runs, {args.seconds:.0f} s of play, opened in {opened:.1f} s")
-    print(f"frames/s per viewer, second half: min {min(fps):.1f}, median {np.median(fps):.1f}, max {max(fps):.1f}")
+    print(
+        f"frames/s per viewer drawn by the server (its counters, from {t_a:.0f} s to the end): min"
+        f" {server_fps[0]:.1f}, median {np.median(server_fps):.1f}, max {server_fps[-1]:.1f}"
+    )
+    print(f"frames/s per viewer received by the clients, second half: min {min(fps):.1f}, median {np.median(fps):.1f}")
     print(
         f"HTTP GET / every 0.25 s: {len(lat)} requests, {len(rec['latency']) - len(lat)} failed, median"
         f" {1e3 * np.median(lat):.0f} ms, p99 {1e3 * np.percentile(lat, 99):.0f} ms, max {1e3 * lat[-1]:.0f} ms"

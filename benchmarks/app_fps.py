@@ -119,10 +119,12 @@ def served(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
 
 def _readout(doc) -> tuple[int, float]:
     """Frames drawn and simulated time shown, from the readout in a client's copy of the page."""
+    import html
     import re
 
     for m in doc.models:
-        found = re.search(r'fs-time">([^<]*)<.*fs-frames">(\d+)<', str(getattr(m, "text", "") or ""), re.S)
+        page = html.unescape(str(getattr(m, "text", "") or ""))  # Panel's HTML pane sends its text escaped
+        found = re.search(r'fs-time">([^<]*)<.*fs-frames">(\d+)<', page, re.S)
         if found:
             return int(found.group(2)), float(found.group(1))
     raise RuntimeError("no readout on the page")
