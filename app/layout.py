@@ -72,9 +72,9 @@ def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, 
 
     ex.param.watch(names, list(model_keys))
     # a Bokeh button with its JavaScript on the model itself (Panel's js_on_click keeps a process-wide registry)
-    png_button = BokehButton(label="⬇ plots (PNG)", button_type="primary", sizing_mode="stretch_width")
+    png_button = BokehButton(label="⬇ plots (PNG)", button_type="primary", css_classes=["fs-png"], width=290)
     png_button.js_on_event("button_click", CustomJS(code=PNG_JS))
-    png = pn.pane.Bokeh(png_button, css_classes=["fs-png"], **sw)
+    png = pn.pane.Bokeh(png_button)
     column = pn.Column(
         w.Select.from_param(ex.param.preset, label="preset: the paper's cases", **sw),
         pn.Row(*buttons),
