@@ -10,7 +10,7 @@ event on the Play button, as BokehJS sends it). During the load a thread times H
 server, and the server's RSS is sampled. Then the sessions close and the probe must see nothing
 left running.
 
-Run with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS`` changes the 60 s of load.
+Run with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS`` changes the 20 s of load (at 60 s the 8 test clients in this process fall behind after ~30 s on 2 cores: docs/app.md).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 APP = ROOT / "app" / "app.py"
-LOAD_S = float(os.environ.get("FIBERSIM_LOAD_SECONDS", "60"))
+LOAD_S = float(os.environ.get("FIBERSIM_LOAD_SECONDS", "20"))
 N_SESSIONS = 8
 #: the sessions' fibers: N, hydrodynamics, side by side (two systems in one session)
 FIBERS = [
