@@ -10,7 +10,8 @@ event on the Play button, as BokehJS sends it). During the load a thread times H
 server, and the server's RSS is sampled. Then the sessions close and the probe must see nothing
 left running.
 
-Run with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS`` changes the 20 s of load (at 60 s the 8 test clients in this process fall behind after ~30 s on 2 cores: docs/app.md).
+Run with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS`` changes the 20 s of load
+(at 60 s the 8 test clients in this process fall behind after ~30 s on 2 cores: docs/app.md).
 """
 
 from __future__ import annotations
