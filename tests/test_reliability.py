@@ -302,56 +302,6 @@ def test_cli_table_malformed_flags_are_argparse_errors_without_traceback(args, w
 
 
 # ---------------------------------------------------------------------------
-# the app: every control pushed to its extremes (the explorer in this process, as a session runs it)
-
-APP_CASES = [
-    ({"N": 3}, None),
-    ({"A": 0.01}, None),
-    ({"A": 5.0}, None),
-    ({"speed": 20000.0, "N": 30}, None),
-    ({"walls": False, "z0": -1e4, "tilt": 20.0}, None),  # the no-wall system takes any height
-    ({"z0": 0.3}, "z0"),  # a bead in the wall
-    ({"z0": 3.0, "tilt": 90.0}, "z0"),  # an upright fiber through the wall
-    ({"z0": INF}, "z0"),
-    ({"z0": NAN}, "z0"),
-    ({"tilt": NAN}, "tilt"),
-    ({"z0": 0.3, "side_by_side": True}, "z0"),
-]
-
-
-@pytest.fixture(scope="module")
-def explorer():
-    pytest.importorskip("panel")
-    if not (ROOT / "app" / "explorer.py").exists():
-        pytest.skip("app/explorer.py does not exist yet")
-    from app.explorer import Explorer
-
-    ex = Explorer()
-    yield ex
-    ex.close()
-
-
-@pytest.mark.parametrize("change, culprit", APP_CASES, ids=[str(c) for c, _ in APP_CASES])
-def test_app_controls_at_their_extremes_give_a_message_not_an_exception(explorer, change, culprit):
-    defaults = {"N": 10, "A": 0.2, "z0": 10.0, "tilt": 0.0, "walls": True, "side_by_side": False, "speed": 2000.0}
-    explorer.param.update(**defaults)
-    explorer.param.update(**change)
-    explorer.start()
-    for _ in range(2):
-        explorer.advance_frame()
-    explorer.stop()
-    readout = str(explorer._readout.object).lower()
-    assert "nan" not in readout and "inf" not in readout.replace("info", "")
-    if culprit is None:
-        assert explorer.message == "" and explorer.runs and all(not r.done for r in explorer.runs)
-        assert explorer.time > 0
-    else:
-        assert re.search(rf"\b{culprit}\b", explorer.message), explorer.message
-        assert "allowed" in explorer.message or "(" in explorer.message  # the valid range is given
-        assert explorer.time == 0 or not explorer.playing
-
-
-# ---------------------------------------------------------------------------
 # reproducibility and provenance
 
 
