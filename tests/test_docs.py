@@ -19,7 +19,7 @@ ORDINALS = (
     "first second third fourth fifth sixth seventh eighth ninth tenth eleventh twelfth thirteenth fourteenth "
     "fifteenth sixteenth seventeenth eighteenth nineteenth twentieth"
 ).split()
-#: a heading that says when it was written: "Sixteenth session", "(third session)", "this session", a date
+#: a heading that says when it was written: an ordinal or "this"/"last" before "session", an ordinal alone, a date
 WHEN_WRITTEN = re.compile(
     r"\b(?:" + "|".join(ORDINALS + ["founding", "this", "last", "next", "previous", "earlier"]) + r")\s+sessions?\b"
     r"|\b(?:" + "|".join(ORDINALS[2:]) + r")\b"
@@ -100,7 +100,7 @@ def test_no_heading_says_when_it_was_written(page):
 
 
 def test_the_heading_rule_tells_a_session_from_a_topic():
-    for heading in ("### Sixteenth session: the level", "## Second session", "## Fixes (2026-12-17)"):
+    for heading in ("### Twelfth: the level", "## Second session", "## Previous session", "## Fixes (2026-12-17)"):
         assert WHEN_WRITTEN.search(heading)
     for heading in ("## 7. The app under load: 8 sessions for 60 s", "## First use", "## Second sides"):
         assert not WHEN_WRITTEN.search(heading)
