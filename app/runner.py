@@ -1,6 +1,6 @@
 """The simulation side of the app: one `Run` per fiber, advanced continuously in a thread of its own.
 
-A `Run` wraps a `fibersim.Simulation` and a worker thread that calls `Simulation.advance` in natural
+A `Run` wraps a `fibersim.Simulation` and a worker thread that calls `Simulation.run_to` in natural
 chunks (about 0.1 s of computing each, never cut per frame; numba's kernels release the interpreter
 lock) while someone watching wants more. Its samples (time, positions, z_m, κ) go into a bounded
 history that views read at display rate and the NetCDF export saves. Runs are shared: `acquire`
@@ -25,6 +25,7 @@ import numpy as np
 import fibersim as fs
 from fibersim import levels as registry
 from fibersim.observables import curvature, distance_to_wall
+from fibersim.observers import Sampler
 
 #: trajectory samples kept (thinned by half when full): the views' replay and the NetCDF export
 HISTORY_LENGTH = 8000
@@ -210,17 +211,17 @@ class Run:
                 self._chunk(goal, dt_sample)
 
     def _chunk(self, goal: float, dt_sample: float) -> None:
-        """Advance to ``goal`` (one `Simulation.advance` call) and append its samples to the history."""
+        """Advance to ``goal`` (one chunk of `Simulation.run_to`) and append its samples to the history."""
         t0, c0 = self.sim.time, time.perf_counter()
-        try:
-            times, pos = self.sim.advance(goal, dt_sample)  # numba releases the lock meanwhile
+        sampler = Sampler(self.model.N)
+        try:  # one chunk of the driver loop; numba releases the lock meanwhile
+            self.sim.run_to(goal, dt_sample, [sampler], chunk=goal - t0)
         except fs.SimulationError as exc:
-            times, pos = getattr(exc, "samples", (np.empty(0), np.empty((0, self.model.N, 3))))
-            times, pos = np.r_[times, exc.time], np.concatenate([pos, np.asarray(exc.positions)[None]])
+            sampler(self.sim, np.array([exc.time]), np.asarray(exc.positions)[None])  # the last good state
             self.error = exc
         except Exception as exc:  # never die silently: the views show it
             self.error = fs.SimulationError(f"{type(exc).__name__}: {exc}", self.sim.time, self.sim.positions)
-            times, pos = np.empty(0), np.empty((0, self.model.N, 3))
+        times, pos = sampler.times, sampler.positions
         elapsed = time.perf_counter() - c0
         if elapsed > 1e-3 and self.sim.time > t0:
             self.rate = 0.5 * self.rate + 0.5 * (self.sim.time - t0) / elapsed

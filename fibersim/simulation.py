@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,6 +21,7 @@ from . import integrate as ig
 from . import levels as registry
 from .model import NEAR_FIELD_LEVELS, FiberModel, check_hydrodynamics, check_positive_time
 from .observables import compression, curvature, distance_to_wall
+from .observers import Observer, ProgressBar, Sampler
 from .units import BEAD_RADIUS, HYDRO_LEVELS
 
 _BLAS = None
@@ -241,6 +242,28 @@ class Simulation:
             self._y, self.time, self._dt, self._t_sample = y.copy(), t, dt, t_sample
         return self._joined(times_out, pos_out)
 
+    def run_to(
+        self, t_end: float, dt_sample: float, observers: Sequence[Observer] = (), chunk: float | None = None
+    ) -> str:
+        """Advance to ``t_end`` in chunks of ``chunk`` (default ``dt_sample``) t0, the one driver loop.
+
+        After each chunk every observer gets its samples (`fibersim.observers`); the run stops at ``t_end``
+        (reason ``"t_end"``), at a wall contact (``"wall_contact"``) or where an observer returns a reason.
+        A numerical fault hands its samples so far to the observers, then raises its `SimulationError`.
+        """
+        chunk = dt_sample if chunk is None else float(chunk)
+        while self.time < t_end and not self.stopped:
+            try:
+                times, positions = self.advance(min(t_end, self.time + chunk), dt_sample)
+            except SimulationError as exc:
+                for observer in observers:
+                    observer(self, *exc.samples)
+                raise
+            reasons = [reason for observer in observers if (reason := observer(self, times, positions))]
+            if not self.stopped and reasons:
+                return reasons[0]
+        return "wall_contact" if self.stopped else "t_end"
+
     def _overlap_message(self, y: np.ndarray, t: float) -> str:
         gap, i, j = ig.closest_pair(y)
         m = self.model
@@ -275,41 +298,17 @@ def run(
     t_end = check_positive_time("t_end", t_end)
     dt_out = max(1.0, t_end / 20000) if dt_out is None else check_positive_time("dt_out", dt_out)
     sim = Simulation(model)
-    times, frames = [], []
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=t_end, unit="t0", unit_scale=True, desc="simulating")
-    chunk = max(dt_out, t_end / 200)
+    sampler = Sampler(model.N)
+    bar = ProgressBar(t_end) if progress else None
     try:
-        while sim.time < t_end and not sim.stopped:
-            t0 = sim.time
-            ts, ps = sim.advance(min(t_end, sim.time + chunk), dt_out)
-            times.append(ts)
-            frames.append(ps)
-            if bar is not None:
-                bar.update(sim.time - t0)
-                if sim.flips:
-                    bar.set_postfix(flips=len(sim.flips), z_f=f"{sim.flips[-1].z_f:.3f}")
+        sim.run_to(t_end, dt_out, [sampler] + ([bar] if bar else []), chunk=max(dt_out, t_end / 200))
     except SimulationError as exc:
-        ts, ps = getattr(exc, "samples", (np.empty(0), np.empty((0, model.N, 3))))
-        times.append(ts)
-        frames.append(ps)
-        exc.trajectory = to_dataset(sim, _cat(times, model.N), _cat_pos(frames, model.N), error=exc)
+        exc.trajectory = to_dataset(sim, sampler.times, sampler.positions, error=exc)
         raise
     finally:
         if bar is not None:
             bar.close()
-    return to_dataset(sim, _cat(times, model.N), _cat_pos(frames, model.N))
-
-
-def _cat(parts: list, n: int) -> np.ndarray:
-    return np.concatenate(parts) if parts else np.empty(0)
-
-
-def _cat_pos(parts: list, n: int) -> np.ndarray:
-    return np.concatenate(parts) if parts else np.empty((0, n, 3))
+    return to_dataset(sim, sampler.times, sampler.positions)
 
 
 @dataclass
@@ -328,7 +327,7 @@ def stream(model: FiberModel, interval: float, t_end: float = math.inf) -> Itera
     sim = Simulation(model)
     yield Frame(sim.time, sim.positions, list(sim.flips), None)
     while sim.time < t_end and not sim.stopped:
-        sim.advance(min(t_end, sim.time + interval), interval)
+        sim.run_to(min(t_end, sim.time + interval), interval)
         yield Frame(sim.time, sim.positions, list(sim.flips), sim.event)
 
 

@@ -145,31 +145,31 @@ class RunResult:
         return self.event in ("flips", "t_max") and self.positions is not None
 
 
+class LeftRange:
+    """Stops a run without walls with reason ``"out"`` once it has left the channel range (`Z_OUT`)."""
+
+    def __init__(self, h: float):
+        self.h = h
+
+    def __call__(self, sim, times: np.ndarray, positions: np.ndarray) -> str | None:
+        zbar = float(sim.positions[:, 2].mean())
+        zm = min(zbar, self.h - zbar)
+        return "out" if (sim.flips and sim.flips[-1].z_f < Z_OUT) or zm < Z_OUT - 5.0 else None
+
+
 def execute_run(spec: RunSpec) -> RunResult:
     """Run one segment until ``n_flips`` flips, ``t_max`` time, a wall contact or leaving the range."""
+    from ..observers import FlipLimit
     from ..simulation import Simulation, SimulationError
 
     start = time.perf_counter()
-    model = spec.model()
-    sim = Simulation(model, positions=spec.positions, time=spec.time)
-    t_cap = spec.time + spec.t_max
-    chunk = 250.0
-    event, message = "t_max", ""
+    sim = Simulation(spec.model(), positions=spec.positions, time=spec.time)
+    observers = [FlipLimit(spec.n_flips)] + ([] if spec.walls else [LeftRange(spec.h)])
+    message = ""
     try:
-        while sim.time < t_cap:
-            sim.advance(min(t_cap, sim.time + chunk), chunk)
-            if sim.stopped:
-                event, message = "wall_contact", str(sim.event)
-                break
-            if len(sim.flips) >= spec.n_flips:
-                event = "flips"
-                break
-            if not spec.walls:
-                zbar = float(sim.positions[:, 2].mean())
-                zm = min(zbar, spec.h - zbar)
-                if (sim.flips and sim.flips[-1].z_f < Z_OUT) or zm < Z_OUT - 5.0:
-                    event = "out"
-                    break
+        event = sim.run_to(spec.time + spec.t_max, 250.0, observers, chunk=250.0)
+        event = "t_max" if event == "t_end" else event
+        message = str(sim.event) if sim.stopped else ""
     except SimulationError as exc:
         event, message = "error", f"{type(exc).__name__}: {exc}"
     flips = sim.flips
