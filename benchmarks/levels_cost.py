@@ -15,6 +15,7 @@ import time
 
 import fibersim as fs
 from benchmarks.timing import bent_fiber_state, best_times, load
+from fibersim.hydro import velocity
 from fibersim.units import HYDRO_CODE
 
 
@@ -28,7 +29,7 @@ def main() -> None:
     start, pos, m, force, flow = bent_fiber_state()
 
     def evaluation(level: str):
-        kernel = fs.velocity.VELOCITY_AT_LEVEL[HYDRO_CODE[level]]  # the level's own compiled kernel
+        kernel = velocity.VELOCITY_AT_LEVEL[HYDRO_CODE[level]]  # the level's own compiled kernel
 
         def fn(reps: int) -> None:
             for _ in range(reps):
