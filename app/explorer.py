@@ -6,8 +6,10 @@ changing one restarts the fiber. Each fiber is a shared `app.runner.Run`, comput
 own; while playing, a periodic callback (Panel's ``PeriodicCallback``) moves the shown time on by
 ``speed`` × the time since the last frame — never past what is computed — and sends the frame under
 ``pn.io.hold()``: the beads at that time and the trace samples since the last frame (`app.plots.Figures`).
-Going back (Reset with the same parameters, a second viewer of the same fiber) replays what is computed.
-No physics lives here: everything is computed by ``fibersim``.
+Going back (Reset with the same parameters, a second viewer of the same fiber, the time slider: `seek`)
+shows what is computed. A preset starts as its shipped replay (`app.presets.load_replay`) and plays at
+once; its run continues live from the replay's end. No physics lives here: everything is computed by
+``fibersim``.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ from fibersim.units import BEAD_RADIUS, PhysicalScale
 
 from . import layout, readout, runner, tables
 from .plots import TRACE_LENGTH, Figures
-from .presets import CUSTOM, PRESET_KEYS, PRESETS
-from .runner import Run, warm_up
+from .presets import CUSTOM, PRESET_KEYS, PRESETS, load_replay, replay_models
+from .runner import Run
 
 __all__ = ["MODEL_KEYS", "TRACE_LENGTH", "URL_PARAMETERS", "Explorer", "url_values", "warm_up"]
 
@@ -77,6 +79,11 @@ class Explorer(pn.viewable.Viewer):
         self.figures = Figures(self.h, self.planes)
         self._runs: list[Run | None] = [None, None]
         self._errors = ["", ""]
+        self._notes = ["", ""]  # a preset whose replay could not be used (it runs live instead)
+        self._scrubbed = False  # the time slider moved the shown time back: Play goes on from the end
+        self._time_slider = None
+        self._syncing_slider = False
+        self._readout_due = True
         self._shown = [0.0, 0.0]  # simulated time shown, per slot
         self._traced = [0.0, 0.0]  # simulated time streamed to the traces, per slot
         self._flips_shown = [0, 0]
@@ -94,10 +101,10 @@ class Explorer(pn.viewable.Viewer):
         self._readout = pn.pane.HTML("", sizing_mode="stretch_width")
         self._explain = pn.pane.Markdown(PRESETS[self.preset][1], sizing_mode="stretch_width")
         self.param.watch(self._on_model_change, list(MODEL_KEYS))
-        self.param.watch(self._on_preset, ["preset"])
+        self.param.watch(lambda e: self._apply_preset(play=True), ["preset"])
         self.param.watch(lambda e: self._update_readout(), ["channel_um", "vmax_mm_s", "playing"])
         if self.preset != CUSTOM:
-            self._on_preset()
+            self._apply_preset(play=False)
         else:
             self.restart()
 
@@ -122,21 +129,34 @@ class Explorer(pn.viewable.Viewer):
         return "\n\n".join(a.object for a in (self._url_alert, self._alert) if a.visible)
 
     def restart(self) -> None:
-        """Start the fiber(s) again, straight, from the current parameters; bad input becomes an alert."""
+        """Start the fiber(s) again, straight, from the current parameters; bad input becomes an alert.
+
+        With a preset chosen, each fiber starts as the preset's replay (nothing computed until it plays past
+        the replay's end); without its replay file it is computed live, and a note says why."""
         old = self._runs
         runs: list[Run | None] = [None, None]
-        errors = ["", ""]
+        errors, notes = ["", ""], ["", ""]
         if not self._closed:
             for slot in range(2 if self.side_by_side else 1):
                 walls = self.slot_walls(slot)
+                label = "walls" if walls else "no walls"
                 try:
-                    runs[slot] = runner.acquire(fs.FiberModel(**{**self._model_params(), "walls": walls}))
+                    model = fs.FiberModel(**{**self._model_params(), "walls": walls})
+                    if self.preset != CUSTOM:
+                        try:
+                            runs[slot] = runner.acquire(model, replay=load_replay(self.preset, walls))
+                        except (OSError, ValueError) as exc:
+                            notes[slot] = f"**No replay of this preset ({label}): it is computed live.** {exc}"
+                    if runs[slot] is None:
+                        runs[slot] = runner.acquire(model)
                 except (fs.ParameterError, ValueError) as exc:
-                    errors[slot] = f"**Cannot start the fiber ({'walls' if walls else 'no walls'}).** {exc}"
-        self._runs, self._errors = runs, errors
+                    errors[slot] = f"**Cannot start the fiber ({label}).** {exc}"
+        self._runs, self._errors, self._notes = runs, errors, notes
         for run in old:
             runner.release(run, id(self))
         self._shown, self._traced, self._flips_shown = [0.0, 0.0], [0.0, 0.0], [0, 0]
+        self._scrubbed = False
+        self._readout_due = True  # the readout follows the first frame that moves, then every 6th
         with pn.io.hold():
             self.figures.set_model(self.N, self.A, self.walls, self.side_by_side, self.hydrodynamics)
             for slot, run in enumerate(runs):
@@ -148,6 +168,7 @@ class Explorer(pn.viewable.Viewer):
             if self.playing and not self.runs:
                 self.playing = False
             self._update_readout()
+            self._sync_slider()
 
     def _model_params(self) -> dict:
         return dict(N=self.N, A=self.A, z0=self.z0, walls=self.walls, hydrodynamics=self.hydrodynamics, tilt=self.tilt)
@@ -165,7 +186,8 @@ class Explorer(pn.viewable.Viewer):
         if not self._applying_preset:
             self.restart()
 
-    def _on_preset(self, *events) -> None:
+    def _apply_preset(self, play: bool) -> None:
+        """Set the chosen preset's parameters and start its replay; ``play``: and play it at once (a click)."""
         if self._applying_preset:
             return
         values, text = PRESETS[self.preset]
@@ -178,11 +200,14 @@ class Explorer(pn.viewable.Viewer):
         finally:
             self._applying_preset = False
         self.restart()
+        if play:
+            self.start()
 
     def _update_alert(self) -> None:
-        msgs = [m for m in self._errors if m]
+        errors = [m for m in self._errors if m]
+        msgs = errors + [m for m in self._notes if m]
         self._alert.object = "\n\n".join(msgs)
-        self._alert.alert_type = "warning" if all("wall contact" in m for m in msgs) else "danger"
+        self._alert.alert_type = "warning" if all("wall contact" in m for m in errors) else "danger"
         self._alert.visible = bool(msgs)
 
     def apply_url(self, args: dict) -> list[str]:
@@ -196,10 +221,63 @@ class Explorer(pn.viewable.Viewer):
 
     # ------------------------------------------------------------------ playing
     def start(self) -> None:
-        """Play: the shown time moves on at ``speed`` while the runs compute ahead of it."""
+        """Play: the shown time moves on at ``speed`` while the runs compute ahead of it. After the time slider
+        moved the view back (`seek`), play goes on from the end of what is computed."""
+        if self._scrubbed:
+            self._show_at(math.inf)
+            self._scrubbed = False
         self.playing = any(not (r.done and self._shown[s] >= r.time) for s, r in enumerate(self._runs) if r)
         if self.playing:
             self._start_callback()
+
+    def seek(self, t: float) -> float:
+        """Show the fibers at simulated time ``t`` (the time slider): anywhere in what is computed so far, the
+        replay of a preset included; pauses. Return the time shown (``t`` clipped to what is computed)."""
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise ValueError(f"seek: the time must be a number, not {t!r}") from None
+        if math.isnan(t):
+            raise ValueError("seek: the time must be a number, not NaN")
+        if self.playing or time.perf_counter() < self._step_until:
+            self.stop()
+        self._show_at(t)
+        self._scrubbed = any(self._shown[s] < r.time for s, r in enumerate(self._runs) if r is not None)
+        return self.time
+
+    def _show_at(self, t: float) -> None:
+        """Draw every fiber afresh at ``t`` (clipped to 0 … its computed time): beads, traces and flips until then."""
+        with pn.io.hold():
+            for slot, run in enumerate(self._runs):
+                if run is None:
+                    continue
+                self.figures.clear(slot)
+                self._traced[slot], self._flips_shown[slot] = -math.inf, 0
+                self._draw(slot, run, min(max(t, 0.0), run.time), full=True)
+            self._update_readout()
+            self._sync_slider()
+
+    def _sync_slider(self) -> None:
+        """The time slider: its end at what is computed, its value at the time shown."""
+        slider = self._time_slider
+        if slider is None:
+            return
+        end = max(max((r.time for r in self.runs), default=0.0), 1.0)  # a slider needs start < end
+        value = min(self.time, end)
+        if slider.end == end and slider.value == value:
+            return
+        self._syncing_slider = True
+        try:
+            if end < slider.end:
+                slider.param.update(value=value, end=end)
+            else:
+                slider.param.update(end=end, value=value)
+        finally:
+            self._syncing_slider = False
+
+    def _on_slider(self, event) -> None:
+        if not self._syncing_slider:
+            self.seek(event.new)
 
     def stop(self) -> None:
         """Pause."""
@@ -207,6 +285,7 @@ class Explorer(pn.viewable.Viewer):
         self._step_until = 0.0
         for run in self.runs:
             run.unwant(id(self))
+        self._sync_slider()
 
     def request_step(self) -> None:
         """Play one second, then pause."""
@@ -268,17 +347,20 @@ class Explorer(pn.viewable.Viewer):
                 self.frames_drawn += 1
                 self.stats["draw"].append(time.perf_counter() - now)
                 self.stats["interval"].append(wall)
-            if self.frames_drawn % 6 == 0 or not moved:
+            if self.frames_drawn % 6 == 0 or not moved or self._readout_due:
+                self._readout_due = self._readout_due and not moved
                 self._update_readout()
+                self._sync_slider()
         if all(r.done and self._shown[s] >= r.time for s, r in enumerate(self._runs) if r is not None):
             self.playing = False
         return moved
 
-    def _draw(self, slot: int, run: Run, target: float) -> None:
-        """Send the frame of ``slot`` at simulated time ``target``: beads, new trace samples, new flips."""
+    def _draw(self, slot: int, run: Run, target: float, full: bool = False) -> None:
+        """Send the frame of ``slot`` at simulated time ``target``: beads, new trace samples, new flips
+        (``full``: the traces and the Γ diagram's star now, whatever the frame)."""
         fig = self.figures
         self._shown[slot] = target
-        if self.frames_drawn % TRACE_EVERY == 0:  # each trace repaint costs the browser: a few a second
+        if full or self.frames_drawn % TRACE_EVERY == 0:  # each trace repaint costs the browser: a few a second
             t, zm, kappa = run.history(self._traced[slot], target)
             self._traced[slot] = target
             if len(t):
@@ -295,7 +377,7 @@ class Explorer(pn.viewable.Viewer):
                 {"t": t_f, "z_f": z_f, "z_tau": z_f, "inv_tau": inv_tau, "A": [run.model.A] * len(new)}
             )
             self._flips_shown[slot] = len(flips)
-        if self.frames_drawn % (2 * TRACE_EVERY) == 0:
+        if full or self.frames_drawn % (2 * TRACE_EVERY) == 0:
             z_m = float(run.history(-math.inf, target)[1][-1])
             fig.star[slot].data = {"A": [run.model.A], "z": [min(max(z_m, 0.0), self.h / 2)]}
 
@@ -353,7 +435,9 @@ class Explorer(pn.viewable.Viewer):
     def panel(self) -> pn.viewable.Viewable:
         """The whole explorer, controls beside the plots: served by app/app.py, displayed in Jupyter."""
         if self._view is None:
-            controls, self._download, self._twin_download = layout.control_column(self, MODEL_KEYS)
+            controls, self._download, self._twin_download, self._time_slider = layout.control_column(self, MODEL_KEYS)
+            self._time_slider.param.watch(self._on_slider, "value")
+            self._sync_slider()
             info = pn.Column(self._url_alert, self._alert, self._explain, self._readout, min_width=360, max_width=520)
             main, self._twin = layout.plots_view(self, info)
             self._view = pn.Row(controls, main, sizing_mode="stretch_width")
@@ -378,6 +462,19 @@ class Explorer(pn.viewable.Viewer):
         for run in self._runs:
             runner.release(run, id(self))
         self._runs = [None, None]
+
+
+def warm_up() -> float:
+    """Ready a server process: the default level's kernels (`app.runner.warm_up`) and every preset's replay read
+    into memory (so that a preset plays at once); return the kernels' seconds. Once per process."""
+    seconds = runner.warm_up()
+    for name, models in replay_models().items():
+        for model in models:
+            try:
+                load_replay(name, bool(model.walls))
+            except (OSError, ValueError):  # a replay not shipped: that preset says so when picked
+                pass
+    return seconds
 
 
 def url_values(args: dict, ex: param.Parameterized | None = None) -> tuple[dict, list[str]]:

@@ -46,8 +46,11 @@ def slider_and_input(ex, name: str, label: str, step: float) -> tuple[pn.widgets
     return slider, box
 
 
-def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, pn.widgets.FileDownload]:
-    """The control column of explorer ``ex``, and its two NetCDF downloads (renamed when ``model_keys`` change)."""
+def control_column(
+    ex, model_keys
+) -> tuple[pn.Column, pn.widgets.FileDownload, pn.widgets.FileDownload, pn.widgets.FloatSlider]:
+    """The control column of explorer ``ex``, its two NetCDF downloads (renamed when ``model_keys`` change) and
+    its time slider (the explorer sets its range and follows it: `Explorer.seek`)."""
     w = pn.widgets
     sw = dict(sizing_mode="stretch_width")
     actions = (("play", "success", ex.start), ("pause", "warning", ex.stop),
@@ -75,9 +78,14 @@ def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, 
     png_button = BokehButton(label="⬇ plots (PNG)", button_type="primary", css_classes=["fs-png"], width=290)
     png_button.js_on_event("button_click", CustomJS(code=PNG_JS))
     png = pn.pane.Bokeh(png_button)
+    time_slider = w.FloatSlider(
+        label="time shown (t0): back through what is computed", start=0.0, end=1.0, value=0.0, step=1.0,
+        format="0", css_classes=["fs-scrub"], **sw,
+    )  # fmt: skip
     column = pn.Column(
         w.Select.from_param(ex.param.preset, label="preset: the paper's cases", **sw),
         pn.Row(*buttons),
+        time_slider,
         w.IntSlider.from_param(ex.param.N, label="beads N", css_classes=["fs-n"], **sw),
         log_slider(ex, "A", "bending stiffness A", *ex.param.A.softbounds, 3),
         *slider_and_input(ex, "z0", "initial height z0", 0.1),
@@ -97,7 +105,7 @@ def control_column(ex, model_keys) -> tuple[pn.Column, pn.widgets.FileDownload, 
         png,
         width=310,
     )
-    return column, download, twin_download
+    return column, download, twin_download, time_slider
 
 
 def plots_view(ex, info: pn.Column) -> tuple[pn.FlexBox, pn.Row]:

@@ -1,12 +1,27 @@
-"""The paper's cases as one-click presets, each with the paragraph shown beside the plots.
+"""The paper's cases as one-click presets, each with the paragraph shown beside the plots and its replay.
 
 Every preset was checked with runs of 25 000–70 000 time units (docs/app.md lists
-them) to show what its text claims.
+them) to show what its text claims. Each preset also ships its start as a replay: the trajectory of
+every system it shows, computed by ``fibersim.run`` up to `REPLAY_T_END` and sampled every `REPLAY_DT`
+(scripts/app_presets.py makes them), saved in fibersim's NetCDF format in ``data/presets/`` beside this
+module (installed with ``fibersim_app``). Picking a preset replays its file at once, without computing,
+and the run continues live from the file's last state.
 """
 
 from __future__ import annotations
 
+import functools
+import math
+from pathlib import Path
+
+import fibersim as fs
+
 CUSTOM = "custom"
+#: the presets' replay files
+DATA = Path(__file__).resolve().parent / "data" / "presets"
+#: simulated time (t0) of each replay, and its sampling interval
+REPLAY_T_END = 20000.0
+REPLAY_DT = 100.0
 
 #: name -> (parameter values, explanation in Markdown)
 PRESETS: dict[str, tuple[dict, str]] = {
@@ -68,3 +83,62 @@ PRESETS: dict[str, tuple[dict, str]] = {
 
 #: the parameters a preset may set
 PRESET_KEYS = ("N", "A", "z0", "walls", "hydrodynamics", "tilt", "speed", "side_by_side")
+
+
+def slug(name: str) -> str:
+    """The file name stem of preset ``name``: the words before its colon (``"mode 1: …"`` → ``mode_1``)."""
+    if name not in PRESETS or name == CUSTOM:
+        raise ValueError(f"no preset named {name!r}; the presets: {', '.join(repr(p) for p in PRESETS if p != CUSTOM)}")
+    return name.split(":")[0].strip().replace(" ", "_")
+
+
+def replay_path(name: str, walls: bool) -> Path:
+    """The replay file of preset ``name`` for the system with (``walls``) or without walls."""
+    return DATA / f"{slug(name)}_{'walls' if walls else 'nowalls'}.nc"
+
+
+def preset_model(name: str, walls: bool) -> fs.FiberModel:
+    """The model of preset ``name`` in the system with or without walls (the app's channel, the model's default h)."""
+    values = PRESETS[name][0] if name != CUSTOM else {}
+    if not values:
+        raise ValueError(f"no preset named {name!r} with parameters")
+    keys = ("N", "A", "z0", "tilt", "hydrodynamics")
+    return fs.FiberModel(**{k: values[k] for k in keys}, walls=walls)
+
+
+def replay_models() -> dict[str, list[fs.FiberModel]]:
+    """Every preset's models, one per system it shows: its own walls setting, then the other when side by side."""
+    out = {}
+    for name, (values, _) in PRESETS.items():
+        if values:
+            systems = [values["walls"], not values["walls"]] if values["side_by_side"] else [values["walls"]]
+            out[name] = [preset_model(name, w) for w in systems]
+    return out
+
+
+@functools.cache
+def load_replay(name: str, walls: bool):
+    """The replay of preset ``name`` for one system (fibersim's Dataset, read once per process).
+
+    Raises FileNotFoundError naming the file and the command that makes it, and ValueError when the file holds
+    another fiber than the preset's, or a trajectory that does not start at t = 0.
+    """
+    path = replay_path(name, walls)
+    if not path.exists():
+        raise FileNotFoundError(
+            f"the replay {path.name} of preset {name!r} is missing (`python scripts/app_presets.py`)"
+        )
+    ds = fs.load(path)
+    model = preset_model(name, walls).describe()
+    for key in ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "h", "k", "l0"):
+        saved, wanted = ds.attrs.get(key), model[key]
+        saved = saved.item() if hasattr(saved, "item") else saved  # a NumPy scalar as a plain number
+        same = saved == wanted if isinstance(wanted, str) else saved is not None and math.isclose(saved, wanted)
+        if not same:
+            raise ValueError(
+                f"the replay {path.name} of preset {name!r} holds {key} = {saved!r}, the preset {wanted!r}: "
+                "make it again with `python scripts/app_presets.py`"
+            )
+    if ds.sizes.get("time", 0) < 2 or float(ds["time"][0]) != 0.0:
+        raise ValueError(f"the replay {path.name} of preset {name!r} does not start at t = 0 with two samples or more")
+    return ds

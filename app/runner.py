@@ -74,7 +74,26 @@ def warm_up() -> float:
         if not _warm["done"]:
             level = fs.FiberModel.hydrodynamics  # the default level: what a session starts with
             _warm.update(done=True, seconds=fs.compile_levels((level,))[level])
+            _compiled.add(level)
         return _warm["seconds"]
+
+
+_compiled: set[str] = set()
+_compile_lock = threading.Lock()
+
+
+def ensure_compiled(level: str) -> None:
+    """Compile (or load from numba's cache) the kernels of ``level`` with its probe run, once per process.
+
+    A run calls it before its first chunk, outside the computing turns (`TURNS`): a level's first use on a fresh
+    machine compiles for 20–70 s, and meanwhile the runs of compiled levels go on computing in their turns.
+    """
+    if level in _compiled:
+        return
+    with _compile_lock:
+        if level not in _compiled:
+            fs.compile_levels((level,))
+            _compiled.add(level)
 
 
 _precompile: dict = {"proc": None}
@@ -149,6 +168,55 @@ class Run:
         self.zm = np.atleast_1d(distance_to_wall(self.pos, model.h)).astype(float)
         self.kappa = np.nan_to_num(np.atleast_1d(curvature(self.pos)).astype(float))
         self.flips: list = []
+        #: what `acquire` shares it under
+        self.key: tuple = model_key(model)
+        #: the simulated time up to which the history came from a saved trajectory (`from_dataset`), else 0
+        self.replayed = 0.0
+
+    @classmethod
+    def from_dataset(cls, model: fs.FiberModel, ds) -> Run:
+        """The run of ``model`` whose history is the saved trajectory ``ds`` (fibersim's Dataset, `fibersim.load`),
+        continued from its last sample: nothing is computed until a watcher wants more than ``ds`` holds.
+
+        Its flips are the file's flip table, its end the file's (a wall contact or a fault stops it there too).
+        Raises ValueError when ``ds`` is not a trajectory of ``model`` or its samples cannot be continued.
+        """
+        run = cls(model)
+        attrs = ds.attrs
+        for key, wanted in model.describe().items():
+            saved = attrs.get(key)
+            saved = saved.item() if isinstance(saved, np.generic) else saved  # as written: 0.2, not np.float64(0.2)
+            if isinstance(wanted, str):
+                same = saved == wanted
+            else:
+                same = saved is not None and math.isclose(float(saved), float(wanted), rel_tol=1e-12, abs_tol=1e-12)
+            if not same:
+                raise ValueError(f"the trajectory holds {key} = {saved!r}, the model {wanted!r}: not a run of it")
+        t = np.asarray(ds["time"], dtype=float)
+        pos = np.asarray(ds["positions"], dtype=float)
+        if t.ndim != 1 or len(t) < 1 or pos.shape != (len(t), model.N, 3):
+            raise ValueError(f"the trajectory's positions have shape {pos.shape}, not (samples, {model.N}, 3)")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(pos)) and np.all(np.diff(t) > 0)):
+            raise ValueError("the trajectory's times must be finite and increasing, its positions finite")
+        if len(t) > HISTORY_LENGTH:
+            raise ValueError(f"the trajectory holds {len(t)} samples, more than the {HISTORY_LENGTH} a run keeps")
+        sim = fs.Simulation(model, positions=pos[-1], time=float(t[-1]))  # raises for an impossible last state
+        if ds.sizes.get("flip", 0):
+            table = [np.asarray(ds[k], dtype=float) for k in ("t_f", "z_f", "alpha_f", "kappa_f", "positions_f")]
+            for t_f, z_f, alpha, kappa, shape in zip(*table, strict=True):
+                sim.flips.append(fs.Flip(float(t_f), float(z_f), float(alpha), float(kappa), shape))
+        if attrs.get("event") == "wall_contact":
+            at, bead, wall = float(attrs["event_time"]), int(attrs["event_bead"]), str(attrs["event_wall"])
+            sim.event = fs.WallContact(at, bead, wall, pos[-1])
+        elif attrs.get("event") == "error":
+            run.error = fs.SimulationError(str(attrs.get("error", "error")), float(t[-1]), pos[-1])
+        run.sim = sim
+        run.t, run.pos = t, pos
+        run.zm = np.atleast_1d(distance_to_wall(pos, model.h)).astype(float)
+        run.kappa = np.nan_to_num(np.atleast_1d(curvature(pos)).astype(float))
+        run.flips = list(sim.flips)
+        run.replayed = float(t[-1])
+        return run
 
     @property
     def time(self) -> float:
@@ -199,7 +267,10 @@ class Run:
         return min(wanted, self.sim.time + max(self.rate * CHUNK_S, 4.0 * self.sim.step_size))
 
     def _work(self) -> None:
-        """The worker thread: advance in chunks, each in its turn (`TURNS`), while a watcher wants more."""
+        """The worker thread: advance in chunks, each in its turn (`TURNS`), while a watcher wants more.
+
+        Before its first chunk the level's kernels are made ready (`ensure_compiled`), outside the turns."""
+        ready = False
         while True:
             with self._wake:
                 while (goal := self._goal()) is None:
@@ -207,6 +278,12 @@ class Run:
                         return
                     self._wake.wait()
                 dt_sample = self.dt_sample
+            if not ready:
+                ready = True
+                try:
+                    ensure_compiled(self.model.hydrodynamics)
+                except Exception:  # the chunk meets the same fault and reports it
+                    pass
             with TURNS:
                 self._chunk(goal, dt_sample)
 
@@ -287,13 +364,21 @@ _runs: dict[tuple, Run] = {}
 _runs_lock = threading.Lock()
 
 
-def acquire(model: fs.FiberModel) -> Run:
-    """The run of ``model``: the one already running for someone else, else a new one (computed once)."""
+def acquire(model: fs.FiberModel, replay=None) -> Run:
+    """The run of ``model``: the one already running for someone else, else a new one (computed once).
+
+    With ``replay`` (a saved trajectory of ``model``, fibersim's Dataset) the run starts as that trajectory and
+    continues from its end (`Run.from_dataset`); such runs are shared among those who ask with the same replay.
+    """
     key = model_key(model)
+    if replay is not None:  # the same saved trajectory: the same model, end and number of samples
+        key = (key, "replay", float(replay["time"][-1]), int(replay.sizes["time"]))
     with _runs_lock:
         run = _runs.get(key)
         if run is None:
-            run = _runs[key] = Run(model)
+            run = Run(model) if replay is None else Run.from_dataset(model, replay)
+            run.key = key
+            _runs[key] = run
         run.watchers += 1
         return run
 
@@ -307,8 +392,8 @@ def release(run: Run | None, watcher: int) -> None:
         run.watchers -= 1
         if run.watchers > 0:
             return
-        if _runs.get(model_key(run.model)) is run:
-            del _runs[model_key(run.model)]
+        if _runs.get(run.key) is run:
+            del _runs[run.key]
     run.stop()
 
 

@@ -22,10 +22,10 @@ from bokeh.document import Document  # noqa: E402
 from panel.io.state import set_curdoc  # noqa: E402
 
 import fibersim as fs  # noqa: E402
-from app import runner, tables  # noqa: E402
+from app import presets, runner, tables  # noqa: E402
 from app.designer import Designer  # noqa: E402
 from app.explorer import TRACE_LENGTH, Explorer, url_values  # noqa: E402
-from app.presets import CUSTOM, PRESETS  # noqa: E402
+from app.presets import CUSTOM, PRESETS, REPLAY_T_END, load_replay, replay_models  # noqa: E402
 from app.runner import HISTORY_LENGTH, fmt, warm_up  # noqa: E402
 
 
@@ -248,6 +248,161 @@ def test_presets_set_parameters_and_explain(explorer):
     assert explorer.preset == CUSTOM
 
 
+MODE2 = "mode 2: flexible fiber gathers far from the wall"
+ESCAPE = "escape: stiff fiber without walls"
+
+
+def shown_x_z(ex: Explorer, slot: int = 0) -> np.ndarray:
+    return np.c_[ex.figures.beads[slot].data["x"], ex.figures.beads[slot].data["z"]]
+
+
+def x_z(pos) -> np.ndarray:
+    """Positions (N, 3) as the shape view draws them: x about its mean, z."""
+    pos = np.asarray(pos, dtype=float)
+    return np.c_[pos[:, 0] - pos[:, 0].mean(), pos[:, 2]]
+
+
+def test_every_preset_ships_a_small_replay_of_each_system_it_shows():
+    files = []
+    for name, models in replay_models().items():
+        values = PRESETS[name][0]
+        assert [m.walls for m in models] == ([values["walls"], not values["walls"]] if values["side_by_side"]
+                                             else [values["walls"]])  # fmt: skip
+        for model in models:
+            ds = load_replay(name, model.walls)
+            path = presets.replay_path(name, model.walls)
+            files.append(path.stat().st_size)
+            assert ds.attrs["N"] == model.N and ds.attrs["A"] == model.A and bool(ds.attrs["walls"]) == model.walls
+            assert float(ds["time"][0]) == 0.0 and float(ds["time"][-1]) == REPLAY_T_END and ds.sizes["flip"] >= 3
+            assert ds.attrs["event"] == "t_end" and np.all(np.isfinite(ds["positions"]))
+    assert len(files) == 6 and max(files) < 80_000 and sum(files) < 400_000, files
+
+
+def test_a_preset_plays_its_replay_at_once_without_computing(explorer):
+    """Picking a preset plays its shipped trajectory at once: the fiber moves on the first frames and nothing is
+    computed (no integrator step) while the shown time is inside the replay."""
+    rendered(explorer)
+    t0 = time.perf_counter()
+    explorer.preset = MODE2
+    assert explorer.playing
+    run = explorer.runs[0]
+    ds = load_replay(MODE2, True)
+    assert run.replayed == run.time == REPLAY_T_END and len(run.t) == ds.sizes["time"]
+    assert len(run.flips) == ds.sizes["flip"] and run.flips[0].z_f == pytest.approx(float(ds["z_f"][0]))
+    start = shown_x_z(explorer)
+    while explorer.time == 0.0 and time.perf_counter() - t0 < 5.0:
+        explorer.tick()
+        time.sleep(0.02)
+    moved_s = time.perf_counter() - t0
+    assert explorer.time > 0.0 and moved_s < 1.0, moved_s
+    assert play_until(explorer, lambda: explorer.time > 5000.0, timeout=10)
+    assert not np.allclose(shown_x_z(explorer), start)
+    t_shown, pos, _ = run.state(explorer.time)
+    assert np.allclose(shown_x_z(explorer), x_z(pos))
+    assert run.sim.n_steps == 0 and run.time == REPLAY_T_END  # nothing computed: all of it came from the file
+    assert len(explorer.figures.trace[0].data["t"]) > 10 and len(explorer.figures.flips[0].data["t"]) >= 1
+    explorer.stop()
+
+
+def test_a_preset_side_by_side_replays_both_systems(explorer):
+    rendered(explorer)
+    explorer.preset = ESCAPE
+    assert [r.walls for r in explorer.runs] == [False, True]
+    assert all(r.replayed == REPLAY_T_END and r.sim.n_steps == 0 for r in explorer.runs)
+    assert play_until(explorer, lambda: min(explorer._shown) > 1000.0, timeout=10)
+    assert all(r.sim.n_steps == 0 for r in explorer.runs)
+    explorer.stop()
+
+
+def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
+    """The slider shows any time computed so far: the beads, traces and flips as they were then; it pauses."""
+    rendered(explorer)
+    explorer.preset = MODE2
+    assert play_until(explorer, lambda: explorer.time > 8000.0, timeout=10)
+    slider = explorer._time_slider
+    explorer.stop()
+    assert slider.end == REPLAY_T_END and slider.value == pytest.approx(explorer.time)
+    slider.value = 1000.0  # what a drag in the browser does
+    ds = load_replay(MODE2, True)
+    assert explorer.time == 1000.0 and not explorer.playing
+    assert np.allclose(shown_x_z(explorer), x_z(ds["positions"].sel(time=1000.0)))
+    trace_t = explorer.figures.trace[0].data["t"]
+    assert trace_t[-1] == 1000.0 and len(trace_t) == 11  # the samples 0, 100, …, 1000
+    flips_before = int((ds["t_f"] <= 1000.0).sum())
+    assert len(explorer.figures.flips[0].data["t"]) == flips_before
+    assert f'<span class="fs-time">{1000:g}</span>' in explorer._readout.object
+    slider.value = 15000.0  # and forwards again, within what is computed
+    assert explorer.time == 15000.0 and len(explorer.figures.flips[0].data["t"]) > flips_before
+    assert np.allclose(shown_x_z(explorer), x_z(ds["positions"].sel(time=15000.0)))
+    assert explorer.seek(1e9) == REPLAY_T_END  # never past what is computed
+    with pytest.raises(ValueError, match="seek: the time must be a number"):
+        explorer.seek("soon")
+    with pytest.raises(ValueError, match="NaN"):
+        explorer.seek(float("nan"))
+    assert explorer._runs[0].sim.n_steps == 0
+
+
+def test_the_time_slider_goes_back_through_a_live_run(explorer):
+    rendered(explorer)
+    run = explorer._runs[0]
+    assert play_until(explorer, lambda: explorer.time > 400.0)
+    explorer.stop()
+    assert explorer.seek(100.0) <= 100.0
+    t_shown, pos, _ = run.state(100.0)
+    assert explorer.time == t_shown and np.allclose(shown_x_z(explorer), x_z(pos))
+    assert explorer.figures.trace[0].data["t"][-1] == t_shown
+
+
+def test_play_after_the_slider_continues_live_from_the_end(explorer):
+    """Play after a move of the slider goes on from the end of what is computed: for a preset, a live run
+    continued from the replay's last state (the replay kept as the start of its history)."""
+    rendered(explorer)
+    explorer.preset = MODE2
+    explorer.stop()
+    run = explorer.runs[0]
+    explorer.seek(2000.0)
+    explorer.start()
+    assert explorer.time == REPLAY_T_END and explorer.playing  # from the end, not from the slider's time
+    explorer.speed = 20000.0
+    ds = load_replay(MODE2, True)
+    n, n_flips = ds.sizes["time"], ds.sizes["flip"]
+    assert play_until(explorer, lambda: explorer.time > REPLAY_T_END + 2000.0 and len(run.flips) > n_flips, 60)
+    assert run.sim.n_steps > 0 and run.time > REPLAY_T_END + 2000.0
+    assert np.array_equal(run.t[:n], ds["time"]) and np.allclose(run.pos[:n], ds["positions"])
+    assert run.t[n] > REPLAY_T_END  # the live samples follow the replay's
+    # a continuation, not a restart: the first live sample a little downstream of the replay's last, at its height
+    dx = run.pos[n, :, 0].mean() - run.pos[n - 1, :, 0].mean()
+    assert 0.0 < dx < run.t[n] - run.t[n - 1], dx  # the flow is at most 1 d/t0
+    assert abs(run.zm[n] - run.zm[n - 1]) < 0.5
+    assert run.flips[n_flips].time > REPLAY_T_END
+    assert explorer._time_slider.end > REPLAY_T_END
+    explorer.stop()
+
+
+def test_a_replay_of_another_model_is_refused_by_name():
+    ds = load_replay(MODE2, True)
+    with pytest.raises(ValueError, match=r"A = 0\.2, the model 0\.3"):
+        runner.Run.from_dataset(fs.FiberModel(N=10, A=0.3, z0=20.0), ds)
+    bad = ds.copy(deep=True)
+    bad["time"] = bad["time"][::-1].values
+    with pytest.raises(ValueError, match="increasing"):
+        runner.Run.from_dataset(presets.preset_model(MODE2, True), bad)
+
+
+def test_without_its_replay_a_preset_runs_live_and_says_so(explorer, monkeypatch, tmp_path):
+    monkeypatch.setattr(presets, "DATA", tmp_path)
+    load_replay.cache_clear()
+    try:
+        rendered(explorer)
+        explorer.preset = MODE2
+        assert "No replay of this preset" in explorer.message and "mode_2_walls.nc" in explorer.message
+        run = explorer.runs[0]
+        assert run.replayed == 0.0 and run.time == 0.0 and explorer.playing
+        assert play_until(explorer, lambda: explorer.time > 100.0)
+    finally:
+        load_replay.cache_clear()
+
+
 def test_side_by_side_runs_both_systems(explorer):
     rendered(explorer)
     assert not explorer._twin.visible
@@ -426,6 +581,31 @@ def test_unstable_planes_are_not_accumulation_planes():
     planes = tables.Planes(frame=df)
     assert planes.z_c(10, 0.025, True, "fts") == [(11.5, 0.1)]
     assert list(tables.unstable(df)["z_c"]) == [15.5]
+
+
+def test_a_level_is_made_ready_outside_the_computing_turns_once(monkeypatch):
+    """A run's first chunk waits for its level's kernels (a first use compiles for 20–70 s) without holding a
+    computing turn, so the runs of other levels go on meanwhile; once per level and process."""
+    calls = []
+
+    def compile_levels(levels):
+        calls.append((tuple(levels), runner.TURNS._busy))
+        return {name: 0.0 for name in levels}
+
+    monkeypatch.setattr(runner, "_compiled", set())
+    monkeypatch.setattr(runner.fs, "compile_levels", compile_levels)
+    runs = [runner.acquire(fs.FiberModel(N=5, z0=z0)) for z0 in (11.0, 12.0)]
+    try:
+        for run in runs:
+            deadline = time.time() + 30
+            while run.time < 50.0 and time.time() < deadline:
+                run.want(1, 50.0, 100.0)
+                time.sleep(0.05)
+            assert run.time >= 50.0
+    finally:
+        for run in runs:
+            runner.release(run, 1)
+    assert calls == [(("fts",), 0)]  # no turn held while compiling; the second run found the level ready
 
 
 def test_other_levels_precompile_in_a_process_of_their_own_once(monkeypatch):

@@ -2,8 +2,9 @@
 
 Loads the page, checks that the plots render (Bokeh canvases with something drawn on them),
 moves the N slider and sees the number of drawn beads change, presses Play and sees the
-time advance, picks a preset, downloads the plots as PNG and the trajectory as NetCDF, and
-saves the screenshot used by README and docs/app.md (docs/images/app.png).
+time advance, picks a preset and sees it move within a second (its replay), downloads the plots
+as PNG and the trajectory as NetCDF, and saves the screenshot used by README and docs/app.md
+(docs/images/app.png).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from app.testing import (  # noqa: E402
     CANVASES,
     CHROMIUM,
     CHROMIUM_ARGS,
+    FIND_TEXT,
     free_port,
     start_server,
     stop_server,
@@ -146,12 +148,30 @@ def test_bad_url_values_leave_a_working_page_naming_them(app_page, url, query, n
         page.close()
 
 
-def test_preset_and_screenshot(app_page):
+#: JS: the page's clock once the readout's time is above 0 (the fiber moved), else false
+MOVED = f"() => {{ const t = parseFloat(({FIND_TEXT})('.fs-time')); return t > 0 ? performance.now() : false; }}"
+
+
+def test_preset_moves_within_a_second_and_screenshot(app_page):
+    """A preset plays its shipped replay: from the choice in the menu to a time above 0 in the readout (which
+    follows the frames within 6 of them) takes under a second; then the screenshot."""
+    app_page.locator(".fs-reset button").first.click()
+    wait_text(app_page, ".fs-time", "0")
+    t0 = app_page.evaluate("performance.now()")
     app_page.locator("select").first.select_option(label="escape: stiff fiber without walls")
-    app_page.get_by_text("No walls, no plane for a stiff fiber").first.wait_for(timeout=20_000)
-    assert wait_until(lambda: sim_time(app_page) == 0.0, app_page=app_page)  # the preset restarted the fibers
+    moved = app_page.wait_for_function(MOVED, polling="raf", timeout=20_000).json_value()
+    delay_ms = moved - t0
+    print(f"\npreset click to motion: {delay_ms:.0f} ms")
+    assert delay_ms < 1000, f"the preset moved {delay_ms:.0f} ms after the click"
+    assert text(app_page, ".fs-state") == "playing"
+    app_page.get_by_text("No walls, no plane for a stiff fiber").first.wait_for(timeout=5_000)
+    assert wait_until(lambda: sim_time(app_page) > 1000, timeout=60, app_page=app_page)
+    # the time slider: Home takes the view back to t = 0 and pauses; Play goes on from the end of the replay
+    app_page.locator(".fs-scrub .noUi-handle").first.press("Home")
+    wait_text(app_page, ".fs-time", "0")
+    wait_text(app_page, ".fs-state", "paused")
     app_page.locator(".fs-play button").first.click()
-    assert wait_until(lambda: sim_time(app_page) > 200, timeout=60, app_page=app_page)
+    assert wait_until(lambda: sim_time(app_page) >= 20000, timeout=20, app_page=app_page), sim_time(app_page)
     app_page.wait_for_timeout(3_000)
     # the twin's shape and channel views are shown, and drawn
     assert wait_until(lambda: len([c for c in canvases(app_page) if c["drawn"]]) >= 8, app_page=app_page)
