@@ -54,17 +54,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _fts_pair():
-    """The tests' plain-NumPy FTS pair reference (tests/references/fts_pair.py), loaded by path."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("fts_pair", ROOT / "tests" / "references" / "fts_pair.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 sys.path.insert(0, str(ROOT))
+from scripts.checks import load_fts_pair  # noqa: E402
+
 OUT = ROOT / "fibersim" / "_wall_image_kernel.py"
 
 
@@ -213,7 +205,7 @@ def cartesian_block(g, image: bool):
 
 def projections():
     """P_row (11, 12), P_col (12, 11): the Cartesian couplings → [U; Ω; −E] × [F; T; s]."""
-    BASIS = _fts_pair().BASIS
+    BASIS = load_fts_pair().BASIS
 
     eps = np.zeros((3, 3, 3))
     for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
@@ -327,7 +319,7 @@ def emit(block) -> list[str]:
 def main() -> int:
     from fibersim.hydro import rpy
 
-    grand_matrix_11 = _fts_pair().grand_matrix_11
+    grand_matrix_11 = load_fts_pair().grand_matrix_11
     from fibersim.units import BEAD_RADIUS, VISCOSITY
 
     t0 = time.time()
