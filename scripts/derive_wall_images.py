@@ -57,7 +57,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from scripts.checks import load_fts_pair  # noqa: E402
 
-OUT = ROOT / "fibersim" / "_wall_image_kernel.py"
+OUT = ROOT / "fibersim" / "hydro" / "_wall_image_kernel.py"
 
 
 class Poly:
@@ -374,7 +374,7 @@ def main() -> int:
         "import numpy as np",
         "",
         "",
-        '@nb.njit(cache=True, error_model="numpy")',
+        '@nb.njit(cache=True, nogil=True, error_model="numpy")',
         "def cartesian_images(dx: float, dy: float, zi: float, zj: float, a: float, out: np.ndarray) -> None:",
         '    """The 12 x 12 image couplings (units 1/(8πη)) of bead i at height zi from bead j at zj into ``out``.',
         "",
