@@ -127,15 +127,39 @@ def aitken(z: np.ndarray) -> float:
 
 
 def bench_accumulation(quick: bool, z0: float, rk4_full: bool) -> dict:
+    """N = 10 to its plane with walls (fts): our stepper's wall time to reach it against RK4 at dt = 0.01."""
     out = {"N": 10, "A": 2.0, "walls": True, "hydro": "fts", "z0_requested": 4.0, "z0": z0}
-    # the issue's z0 = 4: does it reach a plane at all?
+    # the requested z0 = 4: does it reach a plane at all?
     sim4 = fs.Simulation(fs.FiberModel(N=10, A=2.0, z0=4.0))
     sim4.advance(2000.0, 10.0)
     out["z0_4"] = str(sim4.event) if sim4.event else f"{len(sim4.flips)} flips, no wall contact by t = 2000"
     log(f"  z0 = 4: {out['z0_4']}")
 
     model = fs.FiberModel(N=10, A=2.0, z0=z0)
-    t_long = 30000.0 if quick else 80000.0
+    ft, zf = _long_run(model, 30000.0 if quick else 80000.0, out)
+    t_reach = out["t_reach"]
+    # our stepper, timed to t_reach (again after RK4, so that both see the load of the same stretch of time)
+    n_ours = 1 if quick else 3
+    walls_before, steps_ours = _time_ours(model, t_reach, n_ours)
+    log(f"  ours to t_reach: {', '.join(f'{w:.2f}' for w in walls_before)} s, {steps_ours} steps")
+    rk = _rk4_stretch(model, quick, rk4_full, t_reach)
+    walls_after, _ = _time_ours(model, t_reach, n_ours)
+    walls_ours = walls_before + walls_after
+    ours = float(np.median(walls_ours))
+    out.update(ours_wall_s=walls_ours, ours_wall_median_s=ours, ours_steps=steps_ours)
+    log(f"  ours to t_reach after RK4: {', '.join(f'{w:.2f}' for w in walls_after)} s; median of all {ours:.2f} s")
+    _compare_rk4(out, rk, ft, zf, rk4_full)
+    return out
+
+
+def _reach(z_f: np.ndarray, z_c: float) -> int:
+    """Index of the first flip from which every z_f stays within 0.1 of ``z_c``."""
+    far = np.nonzero(np.abs(z_f - z_c) > 0.1)[0]
+    return int(far[-1] + 1) if far.size else 0
+
+
+def _long_run(model, t_long: float, out: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Our stepper to ``t_long``: its flips' times and z_f; the extrapolated plane and its reach into ``out``."""
     sim = fs.Simulation(model)
     t0 = time.perf_counter()
     sim.advance(t_long, 100.0)
@@ -145,8 +169,7 @@ def bench_accumulation(quick: bool, z0: float, rk4_full: bool) -> dict:
     ft = np.array([f.time for f in sim.flips])
     zf = np.array([f.z_f for f in sim.flips])
     z_final = aitken(zf)
-    far = np.nonzero(np.abs(zf - z_final) > 0.1)[0]
-    i_reach = int(far[-1] + 1) if far.size else 0
+    i_reach = _reach(zf, z_final)
     t_reach = float(ft[i_reach])
     out.update(
         t_long=t_long,
@@ -160,23 +183,23 @@ def bench_accumulation(quick: bool, z0: float, rk4_full: bool) -> dict:
     )
     log(f"  ours to t = {t_long:.0f}: {wall_long:.2f} s, {len(zf)} flips, last z_f {zf[-1]:.4f}, z_c ≈ {z_final:.4f}")
     log(f"  within 0.1 of z_c from flip {i_reach + 1} at t = {t_reach:.1f} (z_f = {zf[i_reach]:.4f})")
+    return ft, zf
 
-    # our stepper, timed to t_reach (again after RK4, so that both see the load of the same stretch of time)
-    def time_ours(k):
-        walls, steps = [], 0
-        for _ in range(k):
-            s = fs.Simulation(model)
-            t0 = time.perf_counter()
-            s.advance(t_reach + 1.0, 100.0)
-            walls.append(time.perf_counter() - t0)
-            steps = s.n_steps
-        return walls, steps
 
-    n_ours = 1 if quick else 3
-    walls_before, steps_ours = time_ours(n_ours)
-    log(f"  ours to t_reach: {', '.join(f'{w:.2f}' for w in walls_before)} s, {steps_ours} steps")
+def _time_ours(model, t_reach: float, k: int) -> tuple[list[float], int]:
+    """Wall seconds of ``k`` fresh runs of our stepper to just past ``t_reach``, and the steps of one."""
+    walls, steps = [], 0
+    for _ in range(k):
+        s = fs.Simulation(model)
+        t0 = time.perf_counter()
+        s.advance(t_reach + 1.0, 100.0)
+        walls.append(time.perf_counter() - t0)
+        steps = s.n_steps
+    return walls, steps
 
-    # RK4 at dt = 0.01 on the same rhs
+
+def _rk4_stretch(model, quick: bool, rk4_full: bool, t_reach: float) -> dict:
+    """RK4 at dt = 0.01 on the same rhs over a stretch (to past ``t_reach`` if ``rk4_full``), and its rate."""
     dt = 0.01
     run_rk4(model, 1.0, dt)  # compile
     t_stretch = 400.0 if quick else 1900.0
@@ -190,12 +213,14 @@ def bench_accumulation(quick: bool, z0: float, rk4_full: bool) -> dict:
         t0 = time.perf_counter()
         run_rk4(model, 100.0, dt)
         rates.append((time.perf_counter() - t0) / 100.0)
-    rate = float(np.median(rates))
-    walls_after, _ = time_ours(n_ours)
-    walls_ours = walls_before + walls_after
-    ours = float(np.median(walls_ours))
-    out.update(ours_wall_s=walls_ours, ours_wall_median_s=ours, ours_steps=steps_ours)
-    log(f"  ours to t_reach after RK4: {', '.join(f'{w:.2f}' for w in walls_after)} s; median of all {ours:.2f} s")
+    return {"run": rk, "dt": dt, "t_stretch": t_stretch, "wall_stretch": wall_stretch, "rates": rates}
+
+
+def _compare_rk4(out: dict, rk4: dict, ft: np.ndarray, zf: np.ndarray, rk4_full: bool) -> None:
+    """RK4's flips against ours, its wall time to t_reach (measured or extrapolated) and the ratio, into ``out``."""
+    rk, dt, t_stretch, wall_stretch = rk4["run"], rk4["dt"], rk4["t_stretch"], rk4["wall_stretch"]
+    t_reach, z_final, ours = out["t_reach"], out["z_c_extrapolated"], out["ours_wall_median_s"]
+    rate = float(np.median(rk4["rates"]))
     n_common = min(len(rk["flip_times"]), len(ft))
     dz = np.abs(rk["z_f"][:n_common] - zf[:n_common])
     dtf = np.abs(rk["flip_times"][:n_common] - ft[:n_common]) / ft[:n_common]
@@ -205,7 +230,7 @@ def bench_accumulation(quick: bool, z0: float, rk4_full: bool) -> dict:
         rk4_status=rk["status"],
         rk4_stretch_t=t_stretch,
         rk4_stretch_wall_s=wall_stretch,
-        rk4_s_per_t0=rates,
+        rk4_s_per_t0=rk4["rates"],
         rk4_s_per_t0_median=rate,
         rk4_steps=rk["n_steps"],
         rk4_extrapolated=not rk4_full,
@@ -218,8 +243,7 @@ def bench_accumulation(quick: bool, z0: float, rk4_full: bool) -> dict:
     if rk4_full and len(rk["z_f"]):
         out["rk4_z_f_last"] = float(rk["z_f"][-1])
         out["rk4_z_f_minus_z_c"] = float(rk["z_f"][-1] - z_final)
-        far_rk = np.nonzero(np.abs(rk["z_f"] - z_final) > 0.1)[0]
-        i_rk = int(far_rk[-1] + 1) if far_rk.size else 0
+        i_rk = _reach(rk["z_f"], z_final)
         out["rk4_t_reach"] = float(rk["flip_times"][i_rk]) if i_rk < len(rk["z_f"]) else None
         log(f"  RK4 within 0.1 of z_c from flip {i_rk + 1} at t = {out['rk4_t_reach']}")
     log(
@@ -230,7 +254,6 @@ def bench_accumulation(quick: bool, z0: float, rk4_full: bool) -> dict:
         f"  {n_common} flips compared: max |dz_f| = {out['max_dz_f']:.1e}, max rel dt_f = {out['max_rel_dt_f']:.1e}; "
         f"ratio RK4 / ours = {out['ratio']:.0f}"
     )
-    return out
 
 
 # ------------------------------------------------------------------ (c) throughput
@@ -462,7 +485,7 @@ def markdown(res: dict) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.run_all", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter runs and fewer repeats (about 2 minutes)")
-    ap.add_argument("--z0", type=float, default=4.25, help="initial height for (b) (the issue's 4 hits the wall)")
+    ap.add_argument("--z0", type=float, default=4.25, help="initial height for (b) (the requested 4 hits the wall)")
     ap.add_argument("--rk4-full", action="store_true", help="run RK4 all the way to t_reach instead of extrapolating")
     ap.add_argument("--only", default="abcd", help="sections to run, e.g. 'ac'")
     ap.add_argument(
