@@ -10,8 +10,14 @@ event on the Play button, as BokehJS sends it). During the load a thread times H
 server, and the server's RSS is sampled. Then the sessions close and the probe must see nothing
 left running.
 
-Run with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS`` changes the 20 s of load
-(at 60 s the 8 test clients in this process fall behind after ~30 s on 2 cores: docs/app.md).
+Before the server starts, the levels the sessions use are compiled into numba's disk cache by
+``python -m fibersim warm --hydro …`` (seconds with a warm cache; in a fresh clone, whose cache is empty,
+this is where the compiling happens, with its own time limit): compiled in the served process under the
+load instead, a level's first use took longer than the load lasts and the sessions drew no frames.
+
+In the default run (``pytest``); alone with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS``
+changes the 20 s of load (at 60 s the 8 test clients in this process fall behind after ~30 s on 2 cores:
+docs/app.md).
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ import textwrap
 import threading
 import time
 import urllib.request
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -45,10 +52,12 @@ FIBERS = [
     {"N": "15", "A": "0.1", "z0": "20", "side_by_side": "true"},
     {"N": "8", "A": "0.3", "z0": "4"},
 ]
+#: the time limit on compiling the sessions' levels before the server starts (`warm_levels`)
+WARM_TIMEOUT_S = 300.0
 
 pytestmark = [
     pytest.mark.load,
-    pytest.mark.timeout(600),
+    pytest.mark.timeout(600),  # the warm-up (WARM_TIMEOUT_S at most) and about a minute of serving
     pytest.mark.skipif(not APP.exists(), reason="app/app.py does not exist yet"),
 ]
 
@@ -112,23 +121,36 @@ PROBE = textwrap.dedent(
 )
 
 
-#: GET ``url`` every 0.25 s for ``seconds``; print "elapsed latency" (or "elapsed error") per request
+#: GET ``url`` every 0.25 s for ``seconds``; print "start elapsed latency" (or "start elapsed error") per request,
+#: ``start`` on the system's monotonic clock (the same in every process)
 PINGER = textwrap.dedent(
     """
     import sys, time, urllib.request
     url, seconds = sys.argv[1], float(sys.argv[2])
     t0 = time.monotonic()
     while time.monotonic() - t0 < seconds:
-        t = time.perf_counter()
+        start, t = time.monotonic(), time.perf_counter()
         try:
             with urllib.request.urlopen(url, timeout=30) as r:
                 r.read()
-            print(f"{time.monotonic() - t0:.2f} {time.perf_counter() - t:.4f}", flush=True)
+            print(f"{start:.4f} {start - t0:.2f} {time.perf_counter() - t:.4f}", flush=True)
         except OSError:
-            print(f"{time.monotonic() - t0:.2f} error", flush=True)
+            print(f"{start:.4f} {start - t0:.2f} error", flush=True)
         time.sleep(0.25)
     """
 )
+
+
+def warm_levels(levels: list[str], timeout: float = WARM_TIMEOUT_S) -> float:
+    """Compile (or load from numba's cache) ``levels`` in a process of their own; return its seconds."""
+    cmd = [sys.executable, "-m", "fibersim", "warm", "--hydro", *levels]
+    t0 = time.perf_counter()
+    try:
+        done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"`{' '.join(cmd[1:])}` did not finish within {timeout:.0f} s")
+    assert done.returncode == 0, f"`{' '.join(cmd[1:])}` failed:\n{done.stdout}{done.stderr}"
+    return time.perf_counter() - t0
 
 
 def free_port() -> int:
@@ -152,7 +174,12 @@ class Server:
             "--address", "127.0.0.1", "--num-procs", "1", "--allow-websocket-origin", f"127.0.0.1:{self.port}",
             "--check-unused-sessions", "1000", "--unused-session-lifetime", "2000",
         ]  # fmt: skip
-        self.proc = subprocess.Popen(cmd, cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True)
+        # the sessions' levels are compiled before the server starts (`warm_levels`); the background compiling of the
+        # other levels (`app.runner.precompile_in_background`, tests/test_app.py) is left out of the measurement
+        env = {**os.environ, "FIBERSIM_PRECOMPILE": "0"}
+        self.proc = subprocess.Popen(
+            cmd, cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True, env=env
+        )
         self.ps = psutil.Process(self.proc.pid)
         deadline = time.monotonic() + 240
         while time.monotonic() < deadline:
@@ -246,16 +273,19 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
     import panel.models  # noqa: F401  (registers Panel's Bokeh models for the client side)
 
     LOAD_S = seconds
+    levels = sorted({f.get("hydrodynamics", "fts") for f in fibers})
+    rec: dict = {"latency": [], "rss": [], "changes": [], "probes": [], "warm_s": warm_levels(levels)}
     server = Server(tmp)
-    rec: dict = {"latency": [], "rss": [], "changes": [], "probes": []}
     rec["log_tail"] = lambda: (server.tmp / "server.log").read_text(errors="replace")[-4000:]
     clients: list[Client] = []
     try:
         rec["baseline"] = server.probe()
         rec["rss0"] = server.ps.memory_info().rss
         t_open = time.perf_counter()
-        for args in fibers:
-            clients.append(Client(f"{server.url}/app", args))
+        # four at a time, as a class opens its pages: while the server builds one session's document, the clients
+        # in this process read another's
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            clients.extend(pool.map(lambda args: Client(f"{server.url}/app", args), fibers))
         rec["open_s"] = time.perf_counter() - t_open
         for c in clients:
             c.click("play")
@@ -270,18 +300,26 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
             rec["rss"].append((elapsed, server.ps.memory_info().rss))
             rec["changes"].append((elapsed, [c.changes for c in clients]))
             if len(rec["probes"]) < 3 and elapsed > LOAD_S * (len(rec["probes"]) + 1) / 4:
+                p0 = time.monotonic()
                 rec["probes"].append((elapsed, server.probe()))
+                rec.setdefault("probe_windows", []).append((p0, time.monotonic()))
             time.sleep(1.0)
         rec["probe_end"] = server.probe()  # the server's side of the last frames, before anything closes
         out, _ = pinger.communicate(timeout=60)
         for line in out.splitlines():
-            at, value = line.split()
+            start, at, value = line.split()
             if value == "error":
                 rec["latency"].append(float("inf"))
                 rec.setdefault("http_errors", []).append(f"GET / failed at {at} s")
-            else:
-                rec["latency"].append(float(value))
-                rec.setdefault("latency_at", []).append((float(at), float(value)))
+                continue
+            # the probe's walk over every object in the server holds its event loop (0.1 s, about 1 s on a loaded
+            # machine): a request it delays is the test's own doing, kept apart from the app's latency
+            end = float(start) + float(value)
+            if any(float(start) < b and end > a for a, b in rec.get("probe_windows", [])):
+                rec.setdefault("latency_probed", []).append((float(at), float(value)))
+                continue
+            rec["latency"].append(float(value))
+            rec.setdefault("latency_at", []).append((float(at), float(value)))
         rec["connected"] = [c.session.connected for c in clients]
 
         for c in clients:
@@ -306,12 +344,14 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
         server.stop()
         lat = sorted(rec["latency"]) or [float("nan")]
         summary = {
+            "warm_s": round(rec["warm_s"], 1),
             "open_s": rec.get("open_s"),
             "latency_s": {"n": len(lat), "median": lat[len(lat) // 2], "p90": lat[int(0.9 * (len(lat) - 1))],
                           "max": lat[-1]},
             "rss_MiB": [round(r / 2**20) for _, r in rec["rss"][:: max(1, len(rec["rss"]) // 6)]],
             "frames_per_s": [round(n / LOAD_S, 2) for n in (rec["changes"][-1][1] if rec["changes"] else [])],
             "slowest_at": sorted(rec.get("latency_at", []), key=lambda x: -x[1])[:5],
+            "during_probes": rec.get("latency_probed", []),
             "probes_at": [round(t, 1) for t, _ in rec["probes"]],
             "probes": rec["probes"],
             "probe_end": rec.get("probe_end"),
@@ -355,7 +395,11 @@ def test_the_server_answers_within_a_second_under_load(load):
     lat = sorted(load["latency"])
     assert len(lat) > LOAD_S, len(lat)
     assert not load.get("http_errors"), load.get("http_errors")
-    assert lat[-1] < 1.0, f"slowest of {len(lat)} requests {lat[-1]:.2f} s (median {lat[len(lat) // 2]:.3f} s)"
+    probed = load.get("latency_probed", [])
+    assert lat[-1] < 1.0, (
+        f"slowest of {len(lat)} requests {lat[-1]:.2f} s (median {lat[len(lat) // 2]:.3f} s); left apart: "
+        f"{len(probed)} during the test's probes {probed}"
+    )
 
 
 def test_memory_stays_bounded(load):
