@@ -37,7 +37,12 @@ Contents
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
 
 A = 0.5
 ETA = 1.0 / np.pi
@@ -48,19 +53,16 @@ Z3 = np.array([0.0, 0.0, 1.0])
 MIRROR = np.array([1.0, 1.0, -1.0])
 
 
-def _basis() -> np.ndarray:
-    s2, s6 = np.sqrt(2.0), np.sqrt(6.0)
-    b = np.zeros((5, 3, 3))
-    b[0] = np.diag([1.0, -1.0, 0.0]) / s2
-    b[1] = np.diag([-1.0, -1.0, 2.0]) / s6
-    b[2, 0, 1] = b[2, 1, 0] = 1.0 / s2
-    b[3, 0, 2] = b[3, 2, 0] = 1.0 / s2
-    b[4, 1, 2] = b[4, 2, 1] = 1.0 / s2
-    return b
+def _fts_pair():
+    """The tests' plain-NumPy FTS pair reference (tests/references/fts_pair.py), loaded by path."""
+    spec = importlib.util.spec_from_file_location("fts_pair", ROOT / "tests" / "references" / "fts_pair.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-#: orthonormal basis of symmetric traceless tensors (5, 3, 3), as in docs/derivations/fts-couplings.md
-BASIS = _basis()
+#: orthonormal basis of symmetric traceless tensors (5, 3, 3), as in docs/derivations/fts-couplings.md (read-only)
+BASIS = _fts_pair().BASIS
 
 
 def _assemble(blocks: np.ndarray) -> np.ndarray:
