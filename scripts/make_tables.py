@@ -34,7 +34,8 @@ OUT = DATA / "planes.csv"
 CELLS = DATA / "planes_cells"
 
 PAPER_A = [0.05, 0.125, 0.2, 0.25, 0.38, 0.46, 0.5, 1.0, 2.0]
-ISSUE_A = [0.025, 0.05, 0.125, 0.2, 0.25, 0.38, 0.46, 0.5, 1.0, 2.0]
+#: the paper's A with 0.025 added (the two-plane cell), for every (N, walls) of Tables 1 and 2
+TABLE_A = [0.025, 0.05, 0.125, 0.2, 0.25, 0.38, 0.46, 0.5, 1.0, 2.0]
 DENSE_A = [0.01, 0.015, 0.035, 0.075, 0.1, 0.15, 0.3, 0.42, 0.6, 0.75, 1.5, 3.0]
 
 
@@ -48,15 +49,15 @@ def priority_cells() -> list[Cell]:
                 cells.append(c)
 
     add(10, PAPER_A, True)
-    add(10, ISSUE_A, False)
+    add(10, TABLE_A, False)
     add(10, [0.025], True)
     for walls in (True, False):
-        add(5, ISSUE_A, walls)
-    add(20, ISSUE_A, True)
+        add(5, TABLE_A, walls)
+    add(20, TABLE_A, True)
     # the denser N = 10 grid before N = 20 without walls: cheap, and it brackets Γ0 and Γ1
     for walls in (True, False):
         add(10, DENSE_A, walls)
-    add(20, ISSUE_A, False)
+    add(20, TABLE_A, False)
     return cells
 
 
