@@ -194,14 +194,17 @@ class Explorer(pn.viewable.Viewer):
         self._explain.object = text
         if not values:
             return
-        self._applying_preset = True
-        try:
-            self.param.update(**{k: values[k] for k in PRESET_KEYS if k in values})
-        finally:
-            self._applying_preset = False
-        self.restart()
-        if play:
-            self.start()
+        with pn.io.hold():  # the preset's controls, its replay's start and (playing) its first frame: one message
+            self._applying_preset = True
+            try:
+                self.param.update(**{k: values[k] for k in PRESET_KEYS if k in values})
+            finally:
+                self._applying_preset = False
+            self.restart()
+            if play:
+                self.start()
+                if self.playing:
+                    self.tick()
 
     def _update_alert(self) -> None:
         errors = [m for m in self._errors if m]

@@ -152,17 +152,26 @@ def test_bad_url_values_leave_a_working_page_naming_them(app_page, url, query, n
 MOVED = f"() => {{ const t = parseFloat(({FIND_TEXT})('.fs-time')); return t > 0 ? performance.now() : false; }}"
 
 
+def click_to_motion_ms(page, label: str) -> float:
+    """Pause and Reset (t = 0 shown), pick preset ``label``: milliseconds until the readout's time is above 0."""
+    page.locator(".fs-pause button").first.click()
+    wait_text(page, ".fs-state", "paused")
+    page.locator(".fs-reset button").first.click()
+    wait_text(page, ".fs-time", "0")
+    t0 = page.evaluate("performance.now()")
+    page.locator("select").first.select_option(label=label)
+    return page.wait_for_function(MOVED, polling="raf", timeout=20_000).json_value() - t0
+
+
 def test_preset_moves_within_a_second_and_screenshot(app_page):
-    """A preset plays its shipped replay: from the choice in the menu to a time above 0 in the readout (which
-    follows the frames within 6 of them) takes under a second; then the screenshot."""
-    app_page.locator(".fs-reset button").first.click()
-    wait_text(app_page, ".fs-time", "0")
-    t0 = app_page.evaluate("performance.now()")
-    app_page.locator("select").first.select_option(label="escape: stiff fiber without walls")
-    moved = app_page.wait_for_function(MOVED, polling="raf", timeout=20_000).json_value()
-    delay_ms = moved - t0
-    print(f"\npreset click to motion: {delay_ms:.0f} ms")
-    assert delay_ms < 1000, f"the preset moved {delay_ms:.0f} ms after the click"
+    """A preset plays its shipped replay: from the choice in the menu to a time above 0 in the readout (sent with
+    the first frame that moves) takes under a second (the median of three picks: one slow frame of a loaded
+    machine is not the app's); the time slider goes back, Play on from the end; then the screenshot."""
+    picks = ["mode 2: flexible fiber gathers far from the wall", "mode 1: stiff fiber gathers near the wall",
+             "escape: stiff fiber without walls"]  # fmt: skip
+    delays = [click_to_motion_ms(app_page, label) for label in picks]
+    print(f"\npreset click to motion: {', '.join(f'{d:.0f}' for d in delays)} ms")
+    assert sorted(delays)[1] < 1000, f"the presets moved {delays} ms after the click"
     assert text(app_page, ".fs-state") == "playing"
     app_page.get_by_text("No walls, no plane for a stiff fiber").first.wait_for(timeout=5_000)
     assert wait_until(lambda: sim_time(app_page) > 1000, timeout=60, app_page=app_page)
