@@ -229,7 +229,7 @@ def test_play_moves_the_fiber_and_every_frame_reaches_the_page(notebook):
     f0, d0, w0 = page.evaluate("() => window.__frames"), _number(page, ".fs-frames"), time.perf_counter()
     page.wait_for_timeout(MEASURE_S * 1000)
     f1, d1, w1 = page.evaluate("() => window.__frames"), _number(page, ".fs-frames"), time.perf_counter()
-    t1 = _number(page, ".fs-time")
+    t1, state = _number(page, ".fs-time"), _text(page, ".fs-state")
     beads1 = page.evaluate("() => window.__beads()")
     page.locator(".fs-pause button").first.click()
     received, drawn = (f1 - f0) / (w1 - w0), (d1 - d0) / (w1 - w0)
@@ -237,6 +237,7 @@ def test_play_moves_the_fiber_and_every_frame_reaches_the_page(notebook):
         f"\nJupyterLab, N = 10: {received:.1f} frames/s received by the page, {drawn:.1f} frames/s drawn by the "
         f"kernel, simulated {((t1 - t0) / (w1 - w0 + 2)):.0f} t0/s; load average {os.getloadavg()[0]:.1f}"
     )
+    assert state == "playing", f"the explorer stopped playing by itself (t = {t1}; nothing pressed but Play)"
     assert t1 > t0 + 100, (t0, t1)  # the readout's time advanced
     assert beads1 != beads0  # the fiber moved
     assert drawn > 0, (d0, d1)
