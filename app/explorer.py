@@ -439,7 +439,7 @@ class Explorer(pn.viewable.Viewer):
         """The whole explorer, controls beside the plots: served by app/app.py, displayed in Jupyter."""
         if self._view is None:
             controls, self._download, self._twin_download, self._time_slider = layout.control_column(self, MODEL_KEYS)
-            self._time_slider.param.watch(self._on_slider, "value")
+            self._time_slider.param.watch(self._on_slider, "value_throttled")
             self._sync_slider()
             info = pn.Column(self._url_alert, self._alert, self._explain, self._readout, min_width=360, max_width=520)
             main, self._twin = layout.plots_view(self, info)
