@@ -17,6 +17,12 @@ lubrication is evaluated at its smallest gap for closer beads and cannot keep
 pressed beads apart alone; a step that would make two beads overlap by more
 than ``OVERLAP_LIMIT`` (0.1 d) ends the run (``OVERLAP``).
 
+A level that holds a correction between refreshes (``mbsd-mr``: `fibersim.levels.Level.correction`) has it
+computed when `stepper` starts and again after an accepted step that leaves a bead more than ``Level.refresh``
+from where it was at the last refresh (`moved`); over the stages and steps in between it is extrapolated along
+the last move between refreshes (`held_correction`). The other levels carry an empty one and evaluate exactly
+what `rhs` and `rhs_and_jacobian` do.
+
 The stepping loop (`stepper`) runs in numba and returns to Python only at
 output-buffer limits, events and the end time; each hydrodynamic level has its
 own compiled copy (`STEPPER_AT_LEVEL`), so a level's first use compiles only its
@@ -31,7 +37,13 @@ import numba as nb
 import numpy as np
 
 from .forces import CONTACT_RANGE, CONTACT_STRENGTH, contact_force, contact_stiffness, elastic_force, elastic_stiffness
-from .hydro.velocity import bead_velocity, mobility_and_ambient
+from .hydro.velocity import (
+    bead_velocity,
+    bead_velocity_with,
+    correction_at,
+    mobility_and_ambient,
+    mobility_and_ambient_with,
+)
 from .levels import LEVELS, Level
 from .units import BEAD_RADIUS
 
@@ -63,6 +75,9 @@ DONE, FLIP, WALL, NONFINITE, COLLAPSE, BUFFER_FULL, OVERLAP = 0, 1, 2, 3, 4, 5, 
 NEAR_FIELD_AT_LEVEL = tuple(level.near_field for level in LEVELS)
 #: deepest overlap (gap, d) those levels run with: ten rest gaps, far outside the near-field model
 OVERLAP_LIMIT = -0.1
+#: by level code: the bead displacement (d) after which the stepper refreshes the correction the level holds
+#: (`fibersim.levels.Level.refresh`; 0 for a level without one)
+REFRESH_AT_LEVEL = tuple(float(level.refresh) if level.correction else 0.0 for level in LEVELS)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -95,6 +110,99 @@ def rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.
     for i in range(n):
         jac[3 * i, 3 * i + 2] += flow[1] + 2.0 * flow[2] * pos[i, 2]
     return f, jac
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rhs_with(
+    y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray, held: tuple
+) -> np.ndarray:
+    """`rhs` with the correction the level holds (``held``, `held_correction`;
+    `fibersim.hydro.velocity.bead_velocity_with`; a level without one ignores it): what the stepper evaluates."""
+    n = y.shape[0] // 3
+    pos = y.reshape((n, 3))
+    corr = held_correction(y, level, held)
+    force = elastic_force(pos, elastic[0], elastic[1], elastic[2])
+    if NEAR_FIELD_AT_LEVEL[level]:
+        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
+    return bead_velocity_with(pos, force, level, walls, h, flow, corr).reshape(3 * n)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rhs_and_jacobian_with(
+    y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray, held: tuple
+) -> tuple:
+    """`rhs_and_jacobian` with the correction the level holds (``held``, `held_correction`; ignored by a level
+    without one)."""
+    n = y.shape[0] // 3
+    pos = y.reshape((n, 3))
+    corr = held_correction(y, level, held)
+    k, l0, a_bend = elastic[0], elastic[1], elastic[2]
+    m, u_amb = mobility_and_ambient_with(pos, level, walls, h, flow, corr)
+    force = elastic_force(pos, k, l0, a_bend)
+    kmat = elastic_stiffness(pos, k, l0, a_bend)
+    if NEAR_FIELD_AT_LEVEL[level]:
+        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
+        contact_stiffness(pos, CONTACT_RANGE, CONTACT_STRENGTH, kmat)
+    f = u_amb + m @ force.reshape(3 * n)
+    jac = m @ kmat
+    for i in range(n):
+        jac[3 * i, 3 * i + 2] += flow[1] + 2.0 * flow[2] * pos[i, 2]
+    return f, jac
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _relative_move(y: np.ndarray, y_ref: np.ndarray) -> np.ndarray:
+    """y − y_ref (3N,) with the mean x, y translation removed (the held corrections do not change under it)."""
+    n = y.shape[0] // 3
+    d = y - y_ref
+    sx = sy = 0.0
+    for i in range(n):
+        sx += d[3 * i] / n
+        sy += d[3 * i + 1] / n
+    for i in range(n):
+        d[3 * i] -= sx
+        d[3 * i + 1] -= sy
+    return d
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def held_correction(y: np.ndarray, level: int, held: tuple) -> np.ndarray:
+    """The correction a level holds, at positions y (3N,): ``C + s ΔC`` (secant extrapolation).
+
+    ``held = (C, ΔC, y_ref, Δy)``: the correction C computed at the last refresh y_ref, its change ΔC since the
+    refresh before and the move Δy between the two (`_relative_move`); s = (y − y_ref)·Δy / |Δy|², clipped to
+    [−1, 2], the progress along the last move. At a refresh (y = y_ref) it is C itself. A level without a
+    correction gets its empty C.
+    """
+    corr, dcorr, y_ref, dy = held
+    if REFRESH_AT_LEVEL[level] == 0.0:
+        return corr
+    d = _relative_move(y, y_ref)
+    den = 0.0
+    num = 0.0
+    for k in range(dy.shape[0]):
+        den += dy[k] * dy[k]
+        num += d[k] * dy[k]
+    if den == 0.0:
+        return corr
+    return corr + min(2.0, max(-1.0, num / den)) * dcorr
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def moved(y: np.ndarray, y_ref: np.ndarray) -> float:
+    """Largest bead displacement (d) from y_ref to y (3N,), the mean x, y translation removed."""
+    n = y.shape[0] // 3
+    sx = sy = 0.0
+    for i in range(n):
+        sx += (y[3 * i] - y_ref[3 * i]) / n
+        sy += (y[3 * i + 1] - y_ref[3 * i + 1]) / n
+    big = 0.0
+    for i in range(n):
+        dx = y[3 * i] - y_ref[3 * i] - sx
+        dy = y[3 * i + 1] - y_ref[3 * i + 1] - sy
+        dz = y[3 * i + 2] - y_ref[3 * i + 2]
+        big = max(big, dx * dx + dy * dy + dz * dz)
+    return np.sqrt(big)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -227,9 +335,10 @@ def _write_samples(
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _stages(
     y: np.ndarray, f: np.ndarray, jac: np.ndarray, dt: float, level: int, walls: bool, h: float, flow: np.ndarray,
-    elastic: np.ndarray,
+    elastic: np.ndarray, held: tuple,
 ) -> tuple:  # fmt: skip
-    """The four ROS34PW2 stages k_i (4, 3N) of a step ``dt`` from y (f = f(y)); False once one is not finite."""
+    """The four ROS34PW2 stages k_i (4, 3N) of a step ``dt`` from y (f = f(y)); False once one is not finite.
+    ``held``: the correction the level holds (`held_correction`)."""
     n3 = y.shape[0]
     winv = np.linalg.inv(np.eye(n3) - GAMMA * dt * jac)
     ks = np.zeros((4, n3))
@@ -239,7 +348,7 @@ def _stages(
         for j in range(i):
             arg += dt * ALPHA[i, j] * ks[j]
             corr += GAMMAS[i, j] * ks[j]
-        fi = f if i == 0 else rhs(arg, level, walls, h, flow, elastic)
+        fi = f if i == 0 else rhs_with(arg, level, walls, h, flow, elastic, held)
         ks[i] = winv @ (fi + dt * (jac @ corr))
         if not np.all(np.isfinite(ks[i])):
             return ks, False
@@ -249,10 +358,10 @@ def _stages(
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _try_step(
     y: np.ndarray, f: np.ndarray, jac: np.ndarray, dt: float, level: int, walls: bool, h: float, flow: np.ndarray,
-    elastic: np.ndarray, rtol: float, atol: float,
+    elastic: np.ndarray, rtol: float, atol: float, held: tuple,
 ) -> tuple:  # fmt: skip
     """One ROS34PW2 step ``dt`` from y: the new positions (3N,) and the error norm (inf on a non-finite stage)."""
-    ks, ok = _stages(y, f, jac, dt, level, walls, h, flow, elastic)
+    ks, ok = _stages(y, f, jac, dt, level, walls, h, flow, elastic, held)
     if not ok:
         return y, np.inf
     y_new = y.copy()
@@ -292,7 +401,10 @@ def stepper(
     or OVERLAP ``y`` is the last good state (for OVERLAP the one before the step that would have overlapped
     two beads too far).
     """
-    f, jac = rhs_and_jacobian(y, level, walls, h, flow, elastic)
+    refresh = REFRESH_AT_LEVEL[level]
+    corr = correction_at(y.reshape((y.shape[0] // 3, 3)), level, walls, h)  # (0, 0) for a level without one
+    held = (corr, np.zeros_like(corr), y.copy(), np.zeros_like(y))  # `held_correction`: no previous refresh yet
+    f, jac = rhs_and_jacobian_with(y, level, walls, h, flow, elastic, held)
     if not (np.all(np.isfinite(f)) and np.all(np.isfinite(jac))):
         return Stepped(NONFINITE, t, y, dt, 0, t_sample, t, y, f, f, 0, 0)
     t_prev, y_prev, f_prev = t, y.copy(), f.copy()
@@ -313,7 +425,7 @@ def stepper(
         if dt < 1e-10 * max(1.0, abs(t)):
             status = COLLAPSE
             break
-        y_new, en = _try_step(y, f, jac, dt, level, walls, h, flow, elastic, rtol, atol)
+        y_new, en = _try_step(y, f, jac, dt, level, walls, h, flow, elastic, rtol, atol, held)
         if not np.isfinite(en) or en > 1.0:
             n_rejected += 1
             after_rejection = True
@@ -322,7 +434,11 @@ def stepper(
         if NEAR_FIELD_AT_LEVEL[level] and closest_pair(y_new)[0] < OVERLAP_LIMIT:
             status = OVERLAP
             break
-        f_new, jac_new = rhs_and_jacobian(y_new, level, walls, h, flow, elastic)
+        held_new = held
+        if refresh > 0.0 and moved(y_new, held[2]) > refresh:
+            c_new = correction_at(y_new.reshape((y_new.shape[0] // 3, 3)), level, walls, h)
+            held_new = (c_new, c_new - held[0], y_new, _relative_move(y_new, held[2]))
+        f_new, jac_new = rhs_and_jacobian_with(y_new, level, walls, h, flow, elastic, held_new)
         if not np.all(np.isfinite(f_new)):
             n_rejected += 1
             after_rejection = True
@@ -331,6 +447,7 @@ def stepper(
         n_steps += 1
         t_prev, y_prev, f_prev = t, y, f
         t, y, f, jac = t + dt, y_new, f_new, jac_new
+        held = held_new
         dt = _grown(dt, en, after_rejection, dt_max)
         after_rejection = False
         if walls and wall_gap(y, h) <= 0.0:

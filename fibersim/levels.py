@@ -4,7 +4,8 @@ Everything that lists or dispatches on the levels derives from `LEVELS`: the nam
 (`fibersim.units.HYDRO_LEVELS`, `HYDRO_CODE`), `FiberModel.hydrodynamics`, the near-field checks, the kernel
 tables and run-time dispatch of `fibersim.hydro.velocity`, the per-level compiled steppers of `fibersim.integrate`,
 `fibersim.compile_levels`, the command line's ``--hydro`` and the app's level selector. Adding a level is a
-record here plus the module with its two kernels.
+record here plus the module with its two kernels (and, for a level that holds a correction between refreshes,
+its three ``correction``/``*_with`` kernels and its ``refresh`` distance).
 
 This module imports nothing of the package, so that the lightest modules may use it.
 """
@@ -29,6 +30,13 @@ class Level:
     summary: str = ""  #: the short note ``FiberModel.hydrodynamics``'s doc gives it ("" for none)
     probe: tuple[tuple[str, float], ...] = (("A", 1.0), ("z0", 10.0))  #: `FiberModel` values of the compile probe
     probe_time: float = 5.0  #: simulated time (t0) of the compile probe, sampled every 1 t0
+    #: a level holding a correction between refreshes (`fibersim.integrate.stepper`): ``(pos, walls, h) -> C``
+    #: in ``module`` ("" for none), the kernels taking the held C, ``(pos, walls, h, flow, C)`` and
+    #: ``(pos, force, walls, h, flow, C)``, and the bead displacement (d) that triggers a refresh
+    correction: str = ""
+    mobility_with: str = ""
+    velocity_with: str = ""
+    refresh: float = 0.0
 
     def probe_model(self, N: int) -> dict:
         """Keyword arguments of the tiny `FiberModel` whose run compiles this level (N beads)."""
@@ -68,6 +76,14 @@ LEVELS: tuple[Level, ...] = (
         mobility="mbsd42_mobility_and_ambient", velocity="mbsd42_velocity",
         description="mbsd with 42-blob shells: the resolution check of mbsd",
         summary="the same with 42-blob shells: the resolution check",
+    ),
+    Level(
+        "mbsd-mr", 6, near_field=True, live=False, module="multirate",
+        mobility="mbsd_mr_mobility_and_ambient", velocity="mbsd_mr_velocity",
+        description="mbsd with its many-body correction held between refreshes (multirate)",
+        summary="mbsd, many-body part refreshed when a bead has moved 0.02 d",
+        correction="mbsd_correction", mobility_with="mbsd_mr_mobility_and_ambient_with",
+        velocity_with="mbsd_mr_velocity_with", refresh=0.02,
     ),
 )  # fmt: skip
 

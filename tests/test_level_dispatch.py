@@ -45,7 +45,7 @@ def test_a_constant_level_compiles_that_level_only(tmp_path):
     env = os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)}
     out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True, env=env).stdout
     res = json.loads(out.splitlines()[-1])
-    others = ("rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity", "mbsd42_velocity")
+    others = ("rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity", "mbsd42_velocity", "mbsd_mr_velocity")
     assert res["compiled"] == {"free_draining_velocity": 1} | dict.fromkeys(others, 0)
     assert res["u"] == pytest.approx(0.08 * 10.0 - 0.0016 * 100.0)  # v0 at z = 10, no force
 
@@ -74,7 +74,7 @@ def test_the_registry_is_what_every_list_of_levels_derives_from():
     assert (
         fs.model.NEAR_FIELD_LEVELS
         == tuple(lv.name for lv in levels.LEVELS if lv.near_field)
-        == ("sd", "mbsd", "mbsd42")
+        == ("sd", "mbsd", "mbsd42", "mbsd-mr")
     )
     assert fs.units.LIVE_LEVELS == tuple(lv.name for lv in levels.LEVELS if lv.live)
     assert ig.NEAR_FIELD_AT_LEVEL == tuple(lv.near_field for lv in levels.LEVELS)

@@ -11,6 +11,8 @@
 * ``mbsd`` (4): ``sd`` plus the many-body hydrodynamics (three beads and more, a pair
   with a wall) of beads resolved as rigid, sphere-fitted 12-blob shells (`multiblob.py`).
 * ``mbsd42`` (5): ``mbsd`` with sphere-fitted 42-blob shells: the resolution check of ``mbsd``.
+* ``mbsd-mr`` (6): ``mbsd`` with its many-body correction held between refreshes (`multirate.py`;
+  `bead_velocity_with`).
 
 The ambient flow is passed as its coefficients ``flow = (c0, c1, c2)`` of
 ``v0x = c0 + c1 z + c2 z²`` (see `flow.py`). Positions (N, 3), forces (N, 3),
@@ -32,6 +34,7 @@ from importlib import import_module
 import numba as nb
 import numpy as np
 from numba import types
+from numba.core.errors import TypingError
 from numba.extending import overload
 
 from ..flow import bead_ambient_strain, bead_free_stream
@@ -232,3 +235,92 @@ def bead_stresslets(pos: np.ndarray, force: np.ndarray, flow: np.ndarray) -> np.
     low = np.linalg.cholesky(-mes)
     rhs = bead_ambient_strain(pos, flow) - mus.T @ force.reshape(3 * n)
     return cholesky_solve(low, rhs.reshape((5 * n, 1))).reshape((n, 5))
+
+
+# Levels that hold a correction between refreshes (`fibersim.levels.Level.correction`; `fibersim.integrate.stepper`
+# carries the held one). For the other levels the held correction is an empty (0, 0) array and these entry points
+# are their plain kernels. They need the level as a compile-time constant (the per-level steppers give it).
+
+#: by level code: its correction kernel and the mobility and velocity kernels taking the held correction (None
+#: for a level without one)
+CORRECTION_AT_LEVEL = tuple(_kernel(lv.module, lv.correction) if lv.correction else None for lv in LEVELS)
+MOBILITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.mobility_with) if lv.correction else None for lv in LEVELS)
+VELOCITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.velocity_with) if lv.correction else None for lv in LEVELS)
+
+
+def _constant_level(level) -> int:
+    v = _literal_level(level)
+    if v is None:
+        raise TypingError("a held correction needs the level as a compile-time constant")
+    return v
+
+
+def _correction_for(pos, level, walls, h):
+    """The level's correction at ``pos``; in compiled code its overload below takes its place."""
+    _check_level(level)
+    kernel = CORRECTION_AT_LEVEL[level]
+    return np.zeros((0, 0)) if kernel is None else kernel(pos, walls, h)
+
+
+def _mobility_with(pos, level, walls, h, flow, corr):
+    _check_level(level)
+    if CORRECTION_AT_LEVEL[level] is None:
+        return MOBILITY_AT_LEVEL[level](pos, walls, h, flow)
+    return MOBILITY_WITH_AT_LEVEL[level](pos, walls, h, flow, corr)
+
+
+def _velocity_with(pos, force, level, walls, h, flow, corr):
+    _check_level(level)
+    if CORRECTION_AT_LEVEL[level] is None:
+        return VELOCITY_AT_LEVEL[level](pos, force, walls, h, flow)
+    return VELOCITY_WITH_AT_LEVEL[level](pos, force, walls, h, flow, corr)
+
+
+@overload(_correction_for, prefer_literal=True)
+def _correction_for_overload(pos, level, walls, h):
+    kernel = CORRECTION_AT_LEVEL[_constant_level(level)]
+    if kernel is None:
+        return lambda pos, level, walls, h: np.zeros((0, 0))
+    return lambda pos, level, walls, h: kernel(pos, walls, h)
+
+
+@overload(_mobility_with, prefer_literal=True)
+def _mobility_with_overload(pos, level, walls, h, flow, corr):
+    v = _constant_level(level)
+    if CORRECTION_AT_LEVEL[v] is None:
+        plain = MOBILITY_AT_LEVEL[v]
+        return lambda pos, level, walls, h, flow, corr: plain(pos, walls, h, flow)
+    kernel = MOBILITY_WITH_AT_LEVEL[v]
+    return lambda pos, level, walls, h, flow, corr: kernel(pos, walls, h, flow, corr)
+
+
+@overload(_velocity_with, prefer_literal=True)
+def _velocity_with_overload(pos, force, level, walls, h, flow, corr):
+    v = _constant_level(level)
+    if CORRECTION_AT_LEVEL[v] is None:
+        plain = VELOCITY_AT_LEVEL[v]
+        return lambda pos, force, level, walls, h, flow, corr: plain(pos, force, walls, h, flow)
+    kernel = VELOCITY_WITH_AT_LEVEL[v]
+    return lambda pos, force, level, walls, h, flow, corr: kernel(pos, force, walls, h, flow, corr)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def correction_at(pos: np.ndarray, level: int, walls: bool, h: float) -> np.ndarray:
+    """The correction a level holds between refreshes, computed at ``pos`` ((0, 0) for a level without one)."""
+    return _correction_for(pos, level, walls, h)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def mobility_and_ambient_with(
+    pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, corr: np.ndarray
+) -> tuple:
+    """`mobility_and_ambient` with the held correction ``corr`` (ignored by a level without one)."""
+    return _mobility_with(pos, level, walls, h, flow, corr)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def bead_velocity_with(
+    pos: np.ndarray, force: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, corr: np.ndarray
+) -> np.ndarray:
+    """`bead_velocity` with the held correction ``corr`` (ignored by a level without one)."""
+    return _velocity_with(pos, force, level, walls, h, flow, corr)
