@@ -9,5 +9,4 @@ from setuptools import find_packages, setup
 setup(
     packages=[*find_packages(include=["fibersim", "fibersim.*"]), "fibersim_app"],
     package_dir={"fibersim_app": "app"},
-    package_data={"fibersim_app": ["data/presets/*.nc"]},  # the presets' replays (scripts/app_presets.py)
 )

@@ -4,8 +4,8 @@ Every preset was checked with runs of 25 000–70 000 time units (docs/app.md li
 them) to show what its text claims. Each preset also ships its start as a replay: the trajectory of
 every system it shows, computed by ``fibersim.run`` up to `REPLAY_T_END` and sampled every `REPLAY_DT`
 (scripts/app_presets.py makes them), saved in fibersim's NetCDF format in ``data/presets/`` beside this
-module (installed with ``fibersim_app``). Picking a preset replays its file at once, without computing,
-and the run continues live from the file's last state.
+module. Picking a preset replays its file at once, without computing, and the run continues live from
+the file's last state; without its file a preset runs live and says so.
 """
 
 from __future__ import annotations

@@ -32,7 +32,6 @@ import textwrap
 import threading
 import time
 import urllib.request
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -70,6 +69,18 @@ PROBE = textwrap.dedent(
     from bokeh.server.session import ServerSession
     from panel.io.callbacks import PeriodicCallback
 
+    if not hasattr(sys, "fibersim_probe_gc"):  # once per server: its full garbage collections, (monotonic start, s)
+        # (what the callback uses is bound as defaults: Panel clears this module's globals when its session ends)
+        def timed(phase, info, log=[], started={{}}, clock=time.monotonic):
+            if info["generation"] == 2:
+                if phase == "start":
+                    started["t"] = clock()
+                else:
+                    log.append((started["t"], clock() - started["t"]))
+
+        sys.fibersim_probe_gc = timed.__defaults__[0]
+        gc.callbacks.append(timed)
+
     def snapshot():
         from app.explorer import Explorer
         from panel.io.state import state
@@ -90,6 +101,7 @@ PROBE = textwrap.dedent(
                 running.append(o)
         return {{
             "threads": sorted(t.name for t in threading.enumerate() if t.name.startswith("fibersim")),
+            "full_gc": list(sys.fibersim_probe_gc),  # Panel collects 5 s after a session is destroyed
             "explorers": len(explorers),
             "active": sum(bool(e.active) for e in explorers),
             # per explorer, to tell a session that stops drawing from a client that stops reading
@@ -254,9 +266,9 @@ class Client:
 
         self.session.document.callbacks.send_event(ButtonClick(self.buttons[f"fs-{name}"]))
 
-    def close(self) -> None:
+    def close(self, timeout: float = 30.0) -> None:
         self.session._connection.io_loop.add_callback(self.session.close)
-        self.thread.join(timeout=30)
+        self.thread.join(timeout=timeout)
 
 
 @pytest.fixture(scope="module")
@@ -282,10 +294,8 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
         rec["baseline"] = server.probe()
         rec["rss0"] = server.ps.memory_info().rss
         t_open = time.perf_counter()
-        # four at a time, as a class opens its pages: while the server builds one session's document, the clients
-        # in this process read another's
-        with ThreadPoolExecutor(max_workers=4) as pool:
-            clients.extend(pool.map(lambda args: Client(f"{server.url}/app", args), fibers))
+        for args in fibers:
+            clients.append(Client(f"{server.url}/app", args))
         rec["open_s"] = time.perf_counter() - t_open
         for c in clients:
             c.click("play")
@@ -295,7 +305,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
         pinger = subprocess.Popen(
             [sys.executable, "-c", PINGER, server.url + "/", str(LOAD_S)], stdout=subprocess.PIPE, text=True
         )
-        t0 = time.monotonic()
+        t0 = rec["t0"] = time.monotonic()
         while (elapsed := time.monotonic() - t0) < LOAD_S:
             rec["rss"].append((elapsed, server.ps.memory_info().rss))
             rec["changes"].append((elapsed, [c.changes for c in clients]))
@@ -305,6 +315,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
                 rec.setdefault("probe_windows", []).append((p0, time.monotonic()))
             time.sleep(1.0)
         rec["probe_end"] = server.probe()  # the server's side of the last frames, before anything closes
+        rec["full_gc"] = [(a, a + s) for a, s in rec["probe_end"]["full_gc"] if a + s > t0]
         out, _ = pinger.communicate(timeout=60)
         for line in out.splitlines():
             start, at, value = line.split()
@@ -313,15 +324,21 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
                 rec.setdefault("http_errors", []).append(f"GET / failed at {at} s")
                 continue
             # the probe's walk over every object in the server holds its event loop (0.1 s, about 1 s on a loaded
-            # machine): a request it delays is the test's own doing, kept apart from the app's latency
+            # machine), and so does the full garbage collection Panel runs 5 s after the probe's session ends: a
+            # request they delay is the test's own doing, kept apart from the app's latency
             end = float(start) + float(value)
-            if any(float(start) < b and end > a for a, b in rec.get("probe_windows", [])):
+            if any(float(start) < b and end > a for a, b in rec.get("probe_windows", []) + rec["full_gc"]):
                 rec.setdefault("latency_probed", []).append((float(at), float(value)))
                 continue
             rec["latency"].append(float(value))
             rec.setdefault("latency_at", []).append((float(at), float(value)))
         rec["connected"] = [c.session.connected for c in clients]
 
+        # Pause first, then close: on a quiet machine the server draws faster than these 8 clients in one process
+        # read, and a client's close waits until it has read what was sent before it
+        for c in clients:
+            c.click("pause")
+        time.sleep(2.0)
         for c in clients:
             c.close()
         t_close = time.monotonic()
@@ -340,7 +357,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
     finally:
         for c in clients:
             if c.thread.is_alive():
-                c.close()
+                c.close(timeout=5.0)
         server.stop()
         lat = sorted(rec["latency"]) or [float("nan")]
         summary = {
@@ -352,6 +369,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
             "frames_per_s": [round(n / LOAD_S, 2) for n in (rec["changes"][-1][1] if rec["changes"] else [])],
             "slowest_at": sorted(rec.get("latency_at", []), key=lambda x: -x[1])[:5],
             "during_probes": rec.get("latency_probed", []),
+            "full_gc_during_load": [(round(a - rec["t0"], 2), round(b - a, 3)) for a, b in rec.get("full_gc", [])],
             "probes_at": [round(t, 1) for t, _ in rec["probes"]],
             "probes": rec["probes"],
             "probe_end": rec.get("probe_end"),
@@ -396,6 +414,9 @@ def test_the_server_answers_within_a_second_under_load(load):
     assert len(lat) > LOAD_S, len(lat)
     assert not load.get("http_errors"), load.get("http_errors")
     probed = load.get("latency_probed", [])
+    # requests left apart only for the test's own probes: at most one full collection per probe during the load
+    gcs = [(a, b) for a, b in load["full_gc"] if a < load["t0"] + LOAD_S]
+    assert len(gcs) <= len(load["probes"]), f"{len(gcs)} full garbage collections during the load"
     assert lat[-1] < 1.0, (
         f"slowest of {len(lat)} requests {lat[-1]:.2f} s (median {lat[len(lat) // 2]:.3f} s); left apart: "
         f"{len(probed)} during the test's probes {probed}"
