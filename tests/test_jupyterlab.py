@@ -6,6 +6,11 @@ sees the readout's time advance and the beads move, and counts the frames the br
 source changing) against the frames the kernel drew: every frame must reach the page, not only those
 that also change the readout, at least `MIN_FPS` a second. Prints the frame rate (frames/s received by the
 page, at N = 10).
+
+`embed()` displays the explorer through jupyter_bokeh's ipywidget (``pn.extension(comms="ipywidgets")``);
+measured here on 2 shared cores (load average 3.7-5.5): 18.7-22.1 frames/s through the ipywidget, 4.5 frames/s
+with Panel's default notebook comm and ``pn.io.push_notebook`` each frame (the page echoes every frame back and
+the kernel applies each echo again).
 """
 
 from __future__ import annotations
@@ -37,8 +42,9 @@ NOTEBOOK = ROOT / "notebooks" / "05_modes_and_gamma.ipynb"
 VIEWPORT = {"width": 1280, "height": 900}
 #: seconds of Play over which the frames are counted (after 2 s of warm-up)
 MEASURE_S = 10.0
-#: frames/s the page must at least receive at N = 10 (the target is 15; this leaves room for a loaded machine,
-#: and fails where only the frames that change the readout reach the page, about 5 frames/s)
+#: frames/s the page must at least receive at N = 10 (the target is 15; measured 18.7-22.1 through jupyter_bokeh's
+#: ipywidget: this leaves room for a loaded machine, and fails with Panel's default comm, about 4.5 frames/s, or
+#: where only the frames that change the readout reach the page, about 5 frames/s)
 MIN_FPS = 10.0
 
 #: JS: the first element matching a CSS selector, searched through open shadow roots (Bokeh's)
