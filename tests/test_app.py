@@ -11,6 +11,7 @@ import weakref
 from pathlib import Path
 
 import numpy as np
+import param
 import pytest
 
 pytest.importorskip("panel")
@@ -314,6 +315,13 @@ def test_a_preset_side_by_side_replays_both_systems(explorer):
     explorer.stop()
 
 
+def release(slider, value: float) -> None:
+    """What the page sends when a slider is let go (or moved by a key): its value, then its ``value_throttled``."""
+    slider.value = value
+    with param.edit_constant(slider):
+        slider.value_throttled = value
+
+
 def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     """The slider shows any time computed so far: the beads, traces and flips as they were then; it pauses."""
     rendered(explorer)
@@ -321,8 +329,11 @@ def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     assert play_until(explorer, lambda: explorer.time > 8000.0, timeout=10)
     slider = explorer._time_slider
     explorer.stop()
+    slider.value = 500.0  # a value alone (the page's echo of one set by playback) does not seek
+    assert explorer.time > 8000.0
+    explorer.stop()
     assert slider.end == REPLAY_T_END and slider.value == pytest.approx(explorer.time)
-    slider.value = 1000.0  # what a drag in the browser does
+    release(slider, 1000.0)  # what a drag in the browser ends with
     ds = load_replay(MODE2, True)
     assert explorer.time == 1000.0 and not explorer.playing
     assert np.allclose(shown_x_z(explorer), x_z(ds["positions"].sel(time=1000.0)))
@@ -331,7 +342,7 @@ def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     flips_before = int((ds["t_f"] <= 1000.0).sum())
     assert len(explorer.figures.flips[0].data["t"]) == flips_before
     assert f'<span class="fs-time">{1000:g}</span>' in explorer._readout.object
-    slider.value = 15000.0  # and forwards again, within what is computed
+    release(slider, 15000.0)  # and forwards again, within what is computed
     assert explorer.time == 15000.0 and len(explorer.figures.flips[0].data["t"]) > flips_before
     assert np.allclose(shown_x_z(explorer), x_z(ds["positions"].sel(time=15000.0)))
     assert explorer.seek(1e9) == REPLAY_T_END  # never past what is computed

@@ -2,9 +2,9 @@
 
 Loads the page, checks that the plots render (Bokeh canvases with something drawn on them),
 moves the N slider and sees the number of drawn beads change, presses Play and sees the
-time advance, picks a preset and sees it move within a second (its replay), downloads the plots
-as PNG and the trajectory as NetCDF, and saves the screenshot used by README and docs/app.md
-(docs/images/app.png).
+time advance, picks a preset and sees it move within a second (its replay), takes the time slider
+back to its start (Play then goes on from the end), downloads the plots as PNG and the trajectory as
+NetCDF, and saves the screenshot used by README and docs/app.md (docs/images/app.png).
 """
 
 from __future__ import annotations
@@ -175,8 +175,9 @@ def test_preset_moves_within_a_second_and_screenshot(app_page):
     assert text(app_page, ".fs-state") == "playing"
     app_page.get_by_text("No walls, no plane for a stiff fiber").first.wait_for(timeout=5_000)
     assert wait_until(lambda: sim_time(app_page) > 1000, timeout=60, app_page=app_page)
-    # the time slider: Home takes the view back to t = 0 and pauses; Play goes on from the end of the replay
-    app_page.locator(".fs-scrub .noUi-handle").first.press("Home")
+    # a tap at the time slider's start takes the view back to t = 0 and pauses; Play goes on from the end
+    track = app_page.locator(".fs-scrub .noUi-base").first.bounding_box()
+    app_page.mouse.click(track["x"] + 1, track["y"] + track["height"] / 2)  # a tap at its start
     wait_text(app_page, ".fs-time", "0")
     wait_text(app_page, ".fs-state", "paused")
     app_page.locator(".fs-play button").first.click()
