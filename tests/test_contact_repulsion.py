@@ -119,9 +119,9 @@ def test_it_acts_at_the_near_field_levels_only():
     flow = np.array([0.0, 4.0 / 50.0, -4.0 / 2500.0])
     elastic = np.array([80.0, 1.01, 0.5])
     fc = pair_force(pos)
-    assert [lv.name for lv in LEVELS if ig.NEAR_FIELD_AT_LEVEL[lv.code]] == ["sd", "mbsd", "mbsd42"]
+    assert [lv.name for lv in LEVELS if ig.NEAR_FIELD_AT_LEVEL[lv.code]] == ["sd", "mbsd", "mbsd42", "mbsd-mr"]
     for lv in LEVELS:
-        if lv.name in ("mbsd", "mbsd42"):
+        if lv.name in ("mbsd", "mbsd42", "mbsd-mr"):
             continue  # compiling them costs minutes; they take sd's branch (the flag above)
         got = ig.rhs(y, lv.code, True, 50.0, flow, elastic)
         force = elastic_force(pos, *elastic) + (fc if lv.near_field else 0.0)

@@ -5,4 +5,5 @@
 * `stokesian`: Stokesian dynamics (``sd``): the FTS far field plus the pair and wall lubrication of
   `lubrication`, `pair_lubrication`, `pair_far_field` and `wall_lubrication`.
 * `multiblob`: each bead a shell of blobs (``mbsd``, ``mbsd42``).
+* `multirate`: ``mbsd-mr``, ``sd`` plus ``mbsd``'s many-body correction refreshed only when the beads have moved.
 """
