@@ -2,7 +2,9 @@
 
 For each N, a fiber after 100 t0 of A = 0.5 from z0 = 12 at ``fts`` (walls) is the common state; every level
 is timed on it per velocity evaluation (its own compiled kernel, the levels interleaved: `best_times`) and per
-simulated time (`Simulation.advance` from that state for about ``--seconds`` of computing). Usage::
+simulated time (`Simulation.advance` continuing from that state, `per_time`). ``mbsd-mr``'s
+per-evaluation figure is its standalone kernel, which recomputes the correction at every call (the stepper holds
+it): only its t0/s says what it costs in a run. Usage::
 
     OPENBLAS_NUM_THREADS=1 python -m benchmarks.cost_vs_n [--levels none rpy fts sd mbsd] [--N 5 10 20 40]
 """
@@ -47,12 +49,15 @@ def per_evaluation(levels: list[str], sim: fs.Simulation) -> dict[str, float]:
 
 
 def per_time(level: str, start: fs.Simulation, seconds: float) -> float:
-    """Simulated t0 per wall second of `Simulation.advance` at ``level`` from ``start``'s state."""
+    """Simulated t0 per wall second of `Simulation.advance` at ``level`` from ``start``'s state.
+
+    The first 2 t0 (the step size grows from its initial 0.01) are not timed; then spans of growing length
+    continue the same run until one takes at least ``seconds``/4."""
     m = start.model
-    model = fs.FiberModel(N=m.N, A=m.A, z0=m.z0, hydrodynamics=level)
+    sim = fs.Simulation(fs.FiberModel(N=m.N, A=m.A, z0=m.z0, hydrodynamics=level), start.positions, start.time)
+    sim.advance(sim.time + 2.0, 2.0)
     span = 1.0
     while True:
-        sim = fs.Simulation(model, positions=start.positions, time=start.time)
         t = time.perf_counter()
         sim.advance(sim.time + span, span)
         elapsed = time.perf_counter() - t
