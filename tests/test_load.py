@@ -334,11 +334,16 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
             rec.setdefault("latency_at", []).append((float(at), float(value)))
         rec["connected"] = [c.session.connected for c in clients]
 
-        # Pause first, then close: on a quiet machine the server draws faster than these 8 clients in one process
-        # read, and a client's close waits until it has read what was sent before it
+        # Pause first, and close once the clients have read what was sent: on a quiet machine the server draws
+        # faster than these 8 clients in one process read, and a client's close waits behind what it has not read
         for c in clients:
             c.click("pause")
-        time.sleep(2.0)
+        t_pause, last, quiet_since = time.monotonic(), None, time.monotonic()
+        while time.monotonic() - t_pause < 60 and time.monotonic() - quiet_since < 1.5:
+            if (counts := [c.changes for c in clients]) != last:
+                last, quiet_since = counts, time.monotonic()
+            time.sleep(0.25)
+        rec["drain_s"] = time.monotonic() - t_pause
         for c in clients:
             c.close()
         t_close = time.monotonic()
@@ -370,6 +375,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
             "slowest_at": sorted(rec.get("latency_at", []), key=lambda x: -x[1])[:5],
             "during_probes": rec.get("latency_probed", []),
             "full_gc_during_load": [(round(a - rec["t0"], 2), round(b - a, 3)) for a, b in rec.get("full_gc", [])],
+            "drain_s": rec.get("drain_s"),
             "probes_at": [round(t, 1) for t, _ in rec["probes"]],
             "probes": rec["probes"],
             "probe_end": rec.get("probe_end"),
