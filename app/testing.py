@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -63,7 +65,10 @@ def start_server(port: int, log=None, timeout: float = 120.0) -> subprocess.Pope
     panel = Path(sys.executable).with_name("panel")
     cmd = [str(panel)] if panel.exists() else [sys.executable, "-m", "panel"]
     cmd += ["serve", "app/app.py", "--port", str(port), "--address", "127.0.0.1"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=log or subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    # a session of its own: `stop_server` ends the server and what it started (the background precompile)
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, stdout=log or subprocess.DEVNULL, stderr=subprocess.STDOUT, start_new_session=True
+    )
     deadline = time.time() + timeout
     while time.time() < deadline:
         if proc.poll() is not None:
@@ -78,12 +83,20 @@ def start_server(port: int, log=None, timeout: float = 120.0) -> subprocess.Pope
 
 
 def stop_server(proc: subprocess.Popen) -> None:
-    proc.terminate()
+    """End the server (SIGTERM, SIGKILL after 10 s) and every process of its session (the background precompile)."""
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+    except ProcessLookupError:
+        return
     try:
         proc.wait(timeout=10)
     except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(timeout=10)
+        pass
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)  # the server if it hung, and whatever it started
+    except ProcessLookupError:
+        pass
+    proc.wait(timeout=10)
 
 
 def text(page, selector: str) -> str | None:
