@@ -279,6 +279,52 @@ def load(tmp_path_factory):
     return measure(tmp_path_factory.mktemp("load"), FIBERS[:N_SESSIONS], LOAD_S)
 
 
+def read_latencies(rec: dict, out: str) -> None:
+    """Sort the pinger's lines (start, at, seconds) into ``rec``: the app's latencies, those the test delayed."""
+    for line in out.splitlines():
+        start, at, value = line.split()
+        if value == "error":
+            rec["latency"].append(float("inf"))
+            rec.setdefault("http_errors", []).append(f"GET / failed at {at} s")
+            continue
+        # the probe's walk over every object in the server holds its event loop (0.1 s, about 1 s on a loaded
+        # machine), and so does the full garbage collection Panel runs 5 s after the probe's session ends: a
+        # request they delay is the test's own doing, kept apart from the app's latency
+        end = float(start) + float(value)
+        if any(float(start) < b and end > a for a, b in rec.get("probe_windows", []) + rec["full_gc"]):
+            rec.setdefault("latency_probed", []).append((float(at), float(value)))
+            continue
+        rec["latency"].append(float(value))
+        rec.setdefault("latency_at", []).append((float(at), float(value)))
+
+
+def close_and_watch(rec: dict, server: Server, clients: list[Client]) -> None:
+    """Pause the sessions, let the clients read what was sent, close them and watch the server until it is idle."""
+    # Pause first, and close once the clients have read what was sent: on a quiet machine the server draws
+    # faster than these 8 clients in one process read, and a client's close waits behind what it has not read
+    for c in clients:
+        c.click("pause")
+    t_pause, last, quiet_since = time.monotonic(), None, time.monotonic()
+    while time.monotonic() - t_pause < 60 and time.monotonic() - quiet_since < 1.5:
+        if (counts := [c.changes for c in clients]) != last:
+            last, quiet_since = counts, time.monotonic()
+        time.sleep(0.25)
+    rec["drain_s"] = time.monotonic() - t_pause
+    for c in clients:
+        c.close()
+    t_close = time.monotonic()
+    rec["closed_threads"] = [not c.thread.is_alive() for c in clients]
+    after = []
+    while time.monotonic() - t_close < 20:
+        snap = server.probe(collect=True)
+        after.append((time.monotonic() - t_close, snap))
+        quiet = not snap["threads"] and snap["active"] == 0 and snap["callbacks"] == 0
+        if quiet and not snap["sessions"] and snap["explorers"] == 0:
+            break
+        time.sleep(1.0)
+    rec["after"] = after
+
+
 def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
     """Serve, open a session per fiber (URL arguments), play for ``seconds`` while measuring, close them; the record
     (also used by benchmarks/app_classroom.py)."""
@@ -317,46 +363,10 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
         rec["probe_end"] = server.probe()  # the server's side of the last frames, before anything closes
         rec["full_gc"] = [(a, a + s) for a, s in rec["probe_end"]["full_gc"] if a + s > t0]
         out, _ = pinger.communicate(timeout=60)
-        for line in out.splitlines():
-            start, at, value = line.split()
-            if value == "error":
-                rec["latency"].append(float("inf"))
-                rec.setdefault("http_errors", []).append(f"GET / failed at {at} s")
-                continue
-            # the probe's walk over every object in the server holds its event loop (0.1 s, about 1 s on a loaded
-            # machine), and so does the full garbage collection Panel runs 5 s after the probe's session ends: a
-            # request they delay is the test's own doing, kept apart from the app's latency
-            end = float(start) + float(value)
-            if any(float(start) < b and end > a for a, b in rec.get("probe_windows", []) + rec["full_gc"]):
-                rec.setdefault("latency_probed", []).append((float(at), float(value)))
-                continue
-            rec["latency"].append(float(value))
-            rec.setdefault("latency_at", []).append((float(at), float(value)))
+        read_latencies(rec, out)
         rec["connected"] = [c.session.connected for c in clients]
 
-        # Pause first, and close once the clients have read what was sent: on a quiet machine the server draws
-        # faster than these 8 clients in one process read, and a client's close waits behind what it has not read
-        for c in clients:
-            c.click("pause")
-        t_pause, last, quiet_since = time.monotonic(), None, time.monotonic()
-        while time.monotonic() - t_pause < 60 and time.monotonic() - quiet_since < 1.5:
-            if (counts := [c.changes for c in clients]) != last:
-                last, quiet_since = counts, time.monotonic()
-            time.sleep(0.25)
-        rec["drain_s"] = time.monotonic() - t_pause
-        for c in clients:
-            c.close()
-        t_close = time.monotonic()
-        rec["closed_threads"] = [not c.thread.is_alive() for c in clients]
-        after = []
-        while time.monotonic() - t_close < 20:
-            snap = server.probe(collect=True)
-            after.append((time.monotonic() - t_close, snap))
-            quiet = not snap["threads"] and snap["active"] == 0 and snap["callbacks"] == 0
-            if quiet and not snap["sessions"] and snap["explorers"] == 0:
-                break
-            time.sleep(1.0)
-        rec["after"] = after
+        close_and_watch(rec, server, clients)
         rec["cpu_after"] = server.ps.cpu_percent(interval=5.0)
         return rec
     finally:
