@@ -15,7 +15,7 @@ Before the server starts, the levels the sessions use are compiled into numba's 
 this is where the compiling happens, with its own time limit): compiled in the served process under the
 load instead, a level's first use took longer than the load lasts and the sessions drew no frames.
 
-In the default run (``pytest``); alone with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS``
+Not in the default run; run it with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS``
 changes the 20 s of load (at 60 s the 8 test clients in this process fall behind after ~30 s on 2 cores:
 docs/app.md).
 """
