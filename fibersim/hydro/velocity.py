@@ -34,7 +34,6 @@ from importlib import import_module
 import numba as nb
 import numpy as np
 from numba import types
-from numba.core.errors import TypingError
 from numba.extending import overload
 
 from ..flow import bead_ambient_strain, bead_free_stream
@@ -239,7 +238,8 @@ def bead_stresslets(pos: np.ndarray, force: np.ndarray, flow: np.ndarray) -> np.
 
 # Levels that hold a correction between refreshes (`fibersim.levels.Level.correction`; `fibersim.integrate.stepper`
 # carries the held one). For the other levels the held correction is an empty (0, 0) array and these entry points
-# are their plain kernels. They need the level as a compile-time constant (the per-level steppers give it).
+# are their plain kernels. The per-level steppers know the level at compile time; a plain call from Python
+# (a level known only at run time) takes the run-time dispatch.
 
 #: by level code: its correction kernel and the mobility and velocity kernels taking the held correction (None
 #: for a level without one)
@@ -248,11 +248,11 @@ MOBILITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.mobility_with) if lv.correc
 VELOCITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.velocity_with) if lv.correction else None for lv in LEVELS)
 
 
-def _constant_level(level) -> int:
-    v = _literal_level(level)
-    if v is None:
-        raise TypingError("a held correction needs the level as a compile-time constant")
-    return v
+#: the one level that holds a correction: a level's code known only at run time (plain calls from Python, such
+#: as a stepper's ``py_func``) is dispatched on it; the per-level steppers know the level at compile time
+_HOLDING = [lv.code for lv in LEVELS if lv.correction]
+assert len(_HOLDING) == 1, "the run-time dispatch of the held correction knows one level that holds one"
+_HOLDING_CODE = _HOLDING[0]
 
 
 def _correction_for(pos, level, walls, h):
@@ -278,7 +278,16 @@ def _velocity_with(pos, force, level, walls, h, flow, corr):
 
 @overload(_correction_for, prefer_literal=True)
 def _correction_for_overload(pos, level, walls, h):
-    kernel = CORRECTION_AT_LEVEL[_constant_level(level)]
+    v = _literal_level(level)
+    if v is None:  # run-time dispatch
+        held = CORRECTION_AT_LEVEL[_HOLDING_CODE]
+        code = _HOLDING_CODE
+
+        def any_level(pos, level, walls, h):
+            return held(pos, walls, h) if level == code else np.zeros((0, 0))
+
+        return any_level
+    kernel = CORRECTION_AT_LEVEL[v]
     if kernel is None:
         return lambda pos, level, walls, h: np.zeros((0, 0))
     return lambda pos, level, walls, h: kernel(pos, walls, h)
@@ -286,7 +295,16 @@ def _correction_for_overload(pos, level, walls, h):
 
 @overload(_mobility_with, prefer_literal=True)
 def _mobility_with_overload(pos, level, walls, h, flow, corr):
-    v = _constant_level(level)
+    v = _literal_level(level)
+    if v is None:  # run-time dispatch
+        held, code = MOBILITY_WITH_AT_LEVEL[_HOLDING_CODE], _HOLDING_CODE
+
+        def any_level(pos, level, walls, h, flow, corr):
+            if level == code:
+                return held(pos, walls, h, flow, corr)
+            return _MOBILITY_ANY_LEVEL(pos, level, walls, h, flow)
+
+        return any_level
     if CORRECTION_AT_LEVEL[v] is None:
         plain = MOBILITY_AT_LEVEL[v]
         return lambda pos, level, walls, h, flow, corr: plain(pos, walls, h, flow)
@@ -296,7 +314,16 @@ def _mobility_with_overload(pos, level, walls, h, flow, corr):
 
 @overload(_velocity_with, prefer_literal=True)
 def _velocity_with_overload(pos, force, level, walls, h, flow, corr):
-    v = _constant_level(level)
+    v = _literal_level(level)
+    if v is None:  # run-time dispatch
+        held, code = VELOCITY_WITH_AT_LEVEL[_HOLDING_CODE], _HOLDING_CODE
+
+        def any_level(pos, force, level, walls, h, flow, corr):
+            if level == code:
+                return held(pos, force, walls, h, flow, corr)
+            return _VELOCITY_ANY_LEVEL(pos, force, level, walls, h, flow)
+
+        return any_level
     if CORRECTION_AT_LEVEL[v] is None:
         plain = VELOCITY_AT_LEVEL[v]
         return lambda pos, force, level, walls, h, flow, corr: plain(pos, force, walls, h, flow)
