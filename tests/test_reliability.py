@@ -438,6 +438,7 @@ def test_a_process_killed_while_saving_never_leaves_a_half_written_file(tmp_path
 _OVERLAP = np.array([[0.0, 0.0, 10.0], [0.7, 0.1, 10.05], [1.3, 0.5, 10.3], [1.9, 0.6, 10.9]])
 
 
+@pytest.mark.timeout(900)  # its stepper part compiles the run-time-level path of the stepper (minutes on a cold cache)
 def test_compiled_kernels_agree_with_their_current_source():
     """Each cached kernel against its own Python source (``py_func``), which calls the current callees.
 
