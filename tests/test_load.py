@@ -5,19 +5,17 @@ probe app written by this test, served by the same process, that reports from in
 the simulation threads (``fibersim-*``), the explorers and whether they are active, the running
 periodic callbacks, and for each live Bokeh session its connections and its pending (lock-waiting)
 callbacks. Eight Bokeh client sessions (``bokeh.client.pull_session``, a real websocket each, the
-same protocol a browser speaks) open the app with different fibers and press Play (a ``ButtonClick``
-event on the Play button, as BokehJS sends it). During the load a thread times HTTP requests to the
-server, and the server's RSS is sampled. Then the sessions close and the probe must see nothing
-left running.
+same protocol a browser speaks; tests/load_clients.py, in a process of their own) open the app with
+different fibers and press Play (a ``ButtonClick`` event on the Play button, as BokehJS sends it).
+During the load another process times HTTP requests to the server, and the server's RSS is sampled.
+Then the sessions close, their process ends, and the probe must see nothing left running.
 
 Before the server starts, the levels the sessions use are compiled into numba's disk cache by
 ``python -m fibersim warm --hydro …`` (seconds with a warm cache; in a fresh clone, whose cache is empty,
 this is where the compiling happens, with its own time limit): compiled in the served process under the
 load instead, a level's first use took longer than the load lasts and the sessions drew no frames.
 
-Not in the default run; run it with ``pytest -m load tests/test_load.py``; ``FIBERSIM_LOAD_SECONDS``
-changes the 20 s of load (at 60 s the 8 test clients in this process fall behind after ~30 s on 2 cores:
-docs/app.md).
+``FIBERSIM_LOAD_SECONDS`` changes the 20 s of load.
 """
 
 from __future__ import annotations
@@ -231,44 +229,51 @@ class Server:
         self.log.close()
 
 
-class Client:
-    """One app session over a websocket, its messages processed in its own thread."""
+class Clients:
+    """The sessions' Bokeh clients, run by tests/load_clients.py in a process of its own; their latest counts."""
 
-    def __init__(self, url: str, arguments: dict[str, str]):
-        from bokeh.client import pull_session
-        from bokeh.events import DocumentReady
-        from bokeh.models import Button
+    def __init__(self, url: str, fibers: list[dict]):
+        self.proc = subprocess.Popen(
+            [sys.executable, str(ROOT / "tests" / "load_clients.py"), url],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1,
+        )  # fmt: skip
+        self.proc.stdin.write(json.dumps(fibers) + "\n")
+        self.proc.stdin.flush()
+        self.n = len(fibers)
+        self.changes, self.connected, self.closed = [0] * self.n, [False] * self.n, None
+        self.opened = threading.Event()
+        self.open_s = None
+        threading.Thread(target=self._read, daemon=True).start()
+        if not self.opened.wait(timeout=240):
+            raise RuntimeError("the client sessions did not open within 240 s")
 
-        self.session = pull_session(url=url, arguments=arguments)  # the app reads them as URL parameters
-        self.changes = 0
-        # count the frames (PATCH-DOC messages) but do not apply them: decoding them into models in this
-        # one Python process (8 sessions behind one GIL) is slower than the server sends, and a client that
-        # does not keep up stalls the server's websocket writes; a browser applies them in its own process
-        self.session._handle_patch = self._changed
-        self.buttons = {
-            c: m
-            for m in self.session.document.models
-            if isinstance(m, Button)
-            for c in (m.css_classes or [])
-            if c.startswith("fs-")
-        }
-        # the session's IOLoop runs in this thread until the connection closes (bokeh's own test helper)
-        self.thread = threading.Thread(target=self.session._loop_until_closed, daemon=True)
-        self.thread.start()
-        # what BokehJS sends once the page is shown: Panel starts the session's periodic callbacks on it
-        self.session.document.callbacks.send_event(DocumentReady())
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            msg = json.loads(line)
+            if "open_s" in msg:
+                self.open_s = msg["open_s"]
+                self.opened.set()
+            elif "closed" in msg:
+                self.closed = msg["closed"]
+            else:
+                self.changes, self.connected = msg["changes"], msg["connected"]
+        self.opened.set()  # the process ended (a failed open shows as open_s None)
 
-    def _changed(self, message) -> None:
-        self.changes += 1
+    def send(self, command: str) -> None:
+        self.proc.stdin.write(command + "\n")
+        self.proc.stdin.flush()
 
-    def click(self, name: str) -> None:
-        from bokeh.events import ButtonClick
-
-        self.session.document.callbacks.send_event(ButtonClick(self.buttons[f"fs-{name}"]))
-
-    def close(self, timeout: float = 30.0) -> None:
-        self.session._connection.io_loop.add_callback(self.session.close)
-        self.thread.join(timeout=timeout)
+    def close(self, timeout: float = 30.0) -> bool:
+        """Close the sessions and end the client process; whether it ended by itself within ``timeout``."""
+        if self.proc.poll() is None:
+            try:
+                self.send("close")
+                self.proc.wait(timeout=timeout)
+            except (OSError, subprocess.TimeoutExpired):
+                self.proc.kill()
+                self.proc.wait(timeout=10)
+                return False
+        return self.proc.returncode == 0
 
 
 @pytest.fixture(scope="module")
@@ -298,22 +303,20 @@ def read_latencies(rec: dict, out: str) -> None:
         rec.setdefault("latency_at", []).append((float(at), float(value)))
 
 
-def close_and_watch(rec: dict, server: Server, clients: list[Client]) -> None:
+def close_and_watch(rec: dict, server: Server, clients: Clients) -> None:
     """Pause the sessions, let the clients read what was sent, close them and watch the server until it is idle."""
     # Pause first, and close once the clients have read what was sent: on a quiet machine the server draws
-    # faster than these 8 clients in one process read, and a client's close waits behind what it has not read
-    for c in clients:
-        c.click("pause")
+    # faster than the clients in one process read
+    clients.send("pause")
     t_pause, last, quiet_since = time.monotonic(), None, time.monotonic()
     while time.monotonic() - t_pause < 60 and time.monotonic() - quiet_since < 1.5:
-        if (counts := [c.changes for c in clients]) != last:
+        if (counts := list(clients.changes)) != last:
             last, quiet_since = counts, time.monotonic()
         time.sleep(0.25)
     rec["drain_s"] = time.monotonic() - t_pause
-    for c in clients:
-        c.close()
+    rec["clients_exited"] = clients.close()
+    rec["closed"] = clients.closed
     t_close = time.monotonic()
-    rec["closed_threads"] = [not c.thread.is_alive() for c in clients]
     after = []
     while time.monotonic() - t_close < 20:
         snap = server.probe(collect=True)
@@ -335,44 +338,46 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
     rec: dict = {"latency": [], "rss": [], "changes": [], "probes": [], "warm_s": warm_levels(levels)}
     server = Server(tmp)
     rec["log_tail"] = lambda: (server.tmp / "server.log").read_text(errors="replace")[-4000:]
-    clients: list[Client] = []
+    clients: Clients | None = None
     try:
         rec["baseline"] = server.probe()
         rec["rss0"] = server.ps.memory_info().rss
-        t_open = time.perf_counter()
-        for args in fibers:
-            clients.append(Client(f"{server.url}/app", args))
-        rec["open_s"] = time.perf_counter() - t_open
-        for c in clients:
-            c.click("play")
+        clients = Clients(f"{server.url}/app", fibers)  # opens the sessions and presses Play in each
+        assert clients.open_s is not None, (
+            f"the client sessions did not open; the server's log ends:\n{rec['log_tail']()}"
+        )
+        rec["open_s"] = clients.open_s
 
-        # HTTP latency is timed from a process of its own: this one runs the 8 clients' event loops, and their
-        # share of its interpreter lock would otherwise count as the server's latency
+        # HTTP latency is timed from a process of its own, as the clients run in theirs
         pinger = subprocess.Popen(
             [sys.executable, "-c", PINGER, server.url + "/", str(LOAD_S)], stdout=subprocess.PIPE, text=True
         )
         t0 = rec["t0"] = time.monotonic()
         while (elapsed := time.monotonic() - t0) < LOAD_S:
             rec["rss"].append((elapsed, server.ps.memory_info().rss))
-            rec["changes"].append((elapsed, [c.changes for c in clients]))
+            rec["changes"].append((elapsed, list(clients.changes)))
             if len(rec["probes"]) < 3 and elapsed > LOAD_S * (len(rec["probes"]) + 1) / 4:
                 p0 = time.monotonic()
                 rec["probes"].append((elapsed, server.probe()))
                 rec.setdefault("probe_windows", []).append((p0, time.monotonic()))
             time.sleep(1.0)
         rec["probe_end"] = server.probe()  # the server's side of the last frames, before anything closes
-        rec["full_gc"] = [(a, a + s) for a, s in rec["probe_end"]["full_gc"] if a + s > t0]
+        # full collections that Panel ran after a probe's session ended (it collects 5 s after a session is
+        # destroyed, and the probe's is 2-3 s after its close): the test's own; the others are the app's
+        windows = rec["probe_windows"]
+        gcs = [(a, a + s) for a, s in rec["probe_end"]["full_gc"] if a + s > t0]
+        rec["full_gc"] = [(a, b) for a, b in gcs if any(w1 < a < w1 + 12.0 for _, w1 in windows)]
+        rec["full_gc_app"] = [(a, b) for a, b in gcs if (a, b) not in rec["full_gc"]]
         out, _ = pinger.communicate(timeout=60)
         read_latencies(rec, out)
-        rec["connected"] = [c.session.connected for c in clients]
+        rec["connected"] = list(clients.connected)
 
         close_and_watch(rec, server, clients)
         rec["cpu_after"] = server.ps.cpu_percent(interval=5.0)
         return rec
     finally:
-        for c in clients:
-            if c.thread.is_alive():
-                c.close(timeout=5.0)
+        if clients is not None:
+            clients.close(timeout=5.0)
         server.stop()
         lat = sorted(rec["latency"]) or [float("nan")]
         summary = {
@@ -384,8 +389,10 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
             "frames_per_s": [round(n / LOAD_S, 2) for n in (rec["changes"][-1][1] if rec["changes"] else [])],
             "slowest_at": sorted(rec.get("latency_at", []), key=lambda x: -x[1])[:5],
             "during_probes": rec.get("latency_probed", []),
-            "full_gc_during_load": [(round(a - rec["t0"], 2), round(b - a, 3)) for a, b in rec.get("full_gc", [])],
+            "full_gc_after_probes": [(round(a - rec["t0"], 2), round(b - a, 3)) for a, b in rec.get("full_gc", [])],
+            "full_gc_app": [(round(a - rec["t0"], 2), round(b - a, 3)) for a, b in rec.get("full_gc_app", [])],
             "drain_s": rec.get("drain_s"),
+            "clients_closed": rec.get("closed"),
             "probes_at": [round(t, 1) for t, _ in rec["probes"]],
             "probes": rec["probes"],
             "probe_end": rec.get("probe_end"),
@@ -411,9 +418,8 @@ def test_every_session_runs_a_simulation(load):
         f"side by side, frames drawn, playing, runs done, runs' times, errors, s since the last tick] "
         f"{half} -> {end}; the server's log ends:\n{load['log_tail']()}"
     )
-    # ... and they keep reaching every client. These 8 Python clients share one interpreter lock; in CI one
-    # once went 10 s without a message (cause not found; the check above now tells a session that stops
-    # drawing from a client that stops reading), so the window is the second half of the load
+    # ... and they keep reaching every client (the check above tells a session that stops drawing from a client
+    # that stops reading), over the second half of the load
     t_end, last = load["changes"][-1]
     t_mid, before = next((t, c) for t, c in reversed(load["changes"]) if t < LOAD_S / 2)
     stalled = [FIBERS[i] for i, (a, b) in enumerate(zip(before, last, strict=True)) if b <= a]
@@ -430,9 +436,8 @@ def test_the_server_answers_within_a_second_under_load(load):
     assert len(lat) > LOAD_S, len(lat)
     assert not load.get("http_errors"), load.get("http_errors")
     probed = load.get("latency_probed", [])
-    # requests left apart only for the test's own probes: at most one full collection per probe during the load
-    gcs = [(a, b) for a, b in load["full_gc"] if a < load["t0"] + LOAD_S]
-    assert len(gcs) <= len(load["probes"]), f"{len(gcs)} full garbage collections during the load"
+    # requests are left apart only for the test's own probes and the collections after them (`measure`)
+    assert len(load["full_gc"]) <= len(load["probes"]) + 1, load["full_gc"]
     # under 1 s but for one straggler (a shared 2-core machine), which must still come within 2 s
     assert len(lat) > 1 and lat[-2] < 1.0 and lat[-1] < 2.0, (
         f"slowest of {len(lat)} requests {lat[-2:]} s (median {lat[len(lat) // 2]:.3f} s); left apart: "
@@ -455,7 +460,9 @@ def test_pending_callbacks_do_not_pile_up_during_the_load(load):
 
 
 def test_nothing_is_left_running_after_the_sessions_close(load):
-    assert all(load["closed_threads"])
+    # the client process closed its sessions and ended (a client that does not close is ended with its process:
+    # what is asserted is the server's side, below)
+    assert load["clients_exited"], load.get("closed")
     t, snap = load["after"][-1]
     assert snap["threads"] == [] and snap["active"] == 0 and snap["callbacks"] == 0, (t, snap)
     assert snap["sessions"] == [], snap
