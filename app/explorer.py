@@ -443,7 +443,10 @@ class Explorer(pn.viewable.Viewer):
             self._sync_slider()
             info = pn.Column(self._url_alert, self._alert, self._explain, self._readout, min_width=360, max_width=520)
             main, self._twin = layout.plots_view(self, info)
-            self._view = pn.Row(controls, main, sizing_mode="stretch_width")
+            # controls beside the plots, above them where the page (or a notebook's cell) is too narrow for both
+            self._view = pn.FlexBox(
+                controls, main, flex_wrap="wrap", align_items="flex-start", sizing_mode="stretch_width"
+            )
             self._twin.visible = self._twin_download.visible = self.side_by_side
             if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
                 pn.state.on_session_destroyed(lambda ctx: self.close())

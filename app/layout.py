@@ -129,6 +129,7 @@ def plots_view(ex, info: pn.Column) -> tuple[pn.FlexBox, pn.Row]:
     main = pn.FlexBox(
         fibers[0], fibers[1], info, pn.Column(bokeh(f.zm), bokeh(f.kappa)), pn.Column(bokeh(f.phase), note),
         bokeh(f.tau), sizing_mode="stretch_width",
+        styles={"flex": "1 1 0%", "min-width": "470px"},  # beside the controls while the widest plot row fits
     )  # fmt: skip
     return main, fibers[1]
 

@@ -211,11 +211,18 @@ def test_explorer_renders_offline(notebook):
     assert _text(page, ".fs-state") == "paused"
 
 
-def test_explorer_fits_the_notebook_width(notebook):
-    """In a 1280 × 900 window with JupyterLab's file browser open: the explorer stays inside its output area,
-    nothing scrolls sideways, and it uses most of the width."""
+@pytest.mark.parametrize("width", [1280, 1024])
+def test_explorer_fits_the_notebook_width(notebook, width):
+    """In a 1280 × 900 and a 1024 × 900 window with JupyterLab's file browser open: the explorer stays inside its
+    output area, nothing scrolls sideways (where the cell is narrow the controls go above the plots), and it uses
+    most of the width."""
     page, _ = notebook
-    g = page.evaluate(GEOMETRY)
+    page.set_viewport_size({"width": width, "height": VIEWPORT["height"]})
+    try:
+        page.wait_for_timeout(1500)  # the layout settles
+        g = page.evaluate(GEOMETRY)
+    finally:
+        page.set_viewport_size(VIEWPORT)
     assert g is not None
     out, content, nb = g["output"], g["content"], g["notebook"]
     assert out["left"] - 1 <= content["left"] and content["right"] <= out["right"] + 1, g
