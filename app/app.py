@@ -20,6 +20,7 @@ warm_up()  # numba's kernels, once per server process, so the first frame is qui
 precompile_in_background()  # the other hydrodynamic levels, in a process of their own (first use only)
 explorer = Explorer()
 explorer.apply_url(pn.state.session_args)
+explorer.watch_page(pn.state.curdoc)  # a closed tab stops computing within seconds
 explorer.param.watch(lambda *es: pn.state.location.update_query(**{e.name: e.new for e in es}), list(URL_PARAMETERS))
 pn.Column(
     pn.pane.Markdown("## fibersim · flexible fibers in Poiseuille flow between two walls", margin=(0, 10)),

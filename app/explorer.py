@@ -48,6 +48,9 @@ FRAME_MS = 40
 LEAD_S = 2.0
 #: the traces get their new samples every this many frames (the beads every frame)
 TRACE_EVERY = 3
+#: a served page reports every second that it is open (`watch_page`); after this long without a report its
+#: fibers stop computing (a closed tab, a lost connection) until the page reports again
+PAGE_GONE_S = 3.0
 
 
 class Explorer(pn.viewable.Viewer):
@@ -93,6 +96,7 @@ class Explorer(pn.viewable.Viewer):
         self._view = None
         self._step_until = 0.0
         self._last_tick: float | None = None
+        self._page_seen: float | None = None  # the served page's last report (`watch_page`); None: not served
         self.frames_drawn = 0
         #: recent frames: drawing seconds, wall seconds between frames, simulated time shown per frame
         self.stats = {k: deque(maxlen=200) for k in ("draw", "interval", "advanced")}
@@ -328,6 +332,10 @@ class Explorer(pn.viewable.Viewer):
             if self.playing:
                 self.playing = False
             return False
+        if self._page_seen is not None and now - self._page_seen > PAGE_GONE_S:
+            for run in self.runs:  # the page is gone (or hidden and throttled): nothing is computed or sent
+                run.unwant(id(self))
+            return False
         moved = False
         with pn.io.hold():
             for slot, run in enumerate(self._runs):
@@ -454,6 +462,13 @@ class Explorer(pn.viewable.Viewer):
 
     def __panel__(self):
         return self.panel()
+
+    def watch_page(self, doc) -> None:
+        """Have the served page in Bokeh Document ``doc`` report every second that it is open; while it does not
+        (a closed tab: its session lives on until the server discards it, 15-30 s later), nothing is computed."""
+        beat = layout.page_heartbeat(doc)
+        self._page_seen = time.perf_counter()  # the page is loading
+        beat.on_change("tags", lambda attr, old, new: setattr(self, "_page_seen", time.perf_counter()))
 
     @property
     def active(self) -> bool:

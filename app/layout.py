@@ -10,7 +10,7 @@ from functools import partial
 import panel as pn
 import param
 from bokeh.models import Button as BokehButton
-from bokeh.models import CustomJS, CustomJSTickFormatter
+from bokeh.models import CustomJS, CustomJSTickFormatter, Div
 
 
 def log_slider(
@@ -106,6 +106,16 @@ def control_column(
         width=310,
     )
     return column, download, twin_download, time_slider
+
+
+def page_heartbeat(doc) -> Div:
+    """A hidden model in Bokeh Document ``doc`` whose ``tags`` the page sets to the time every second, from when
+    the page is shown (Bokeh's ``document_ready`` event): a served explorer hears from it while its page is open."""
+    beat = Div(visible=False, name="fs-heartbeat")
+    doc.add_root(beat)
+    tick = "beat.tags = [Date.now()]; setInterval(() => { beat.tags = [Date.now()] }, 1000)"
+    doc.js_on_event("document_ready", CustomJS(args={"beat": beat}, code=tick))
+    return beat
 
 
 def plots_view(ex, info: pn.Column) -> tuple[pn.FlexBox, pn.Row]:

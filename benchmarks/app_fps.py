@@ -7,7 +7,8 @@ For each case (N, level), in one run on the same machine and load:
   Bokeh client (the browser's protocol, no rendering: the server has the CPU), then in headless Chromium
   (Playwright, rendering on the same cores) at
   ``?N=…&hydrodynamics=…&speed=20000``: presses Play, reads the readout's ``t = …`` and frame counter
-  ``seconds`` apart (after 2 s), and the server's CPU time meanwhile;
+  ``seconds`` apart (after 4 s of play: the view follows the computing once it has measured its rate), and
+  the server's CPU time meanwhile;
 * ``draw``: the explorer in-process on a Bokeh Document, CPU time of the thread that draws each frame
   (the physics runs in the run's own thread and does not count).
 
@@ -20,7 +21,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -28,6 +28,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+sys.path.insert(0, str(ROOT / "tests"))
+from load_clients import Client, deep_stacks  # noqa: E402
 
 from app.testing import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, text, wait_text  # noqa: E402
 
@@ -103,7 +106,7 @@ def served(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
                 wait_text(page, ".fs-beads", str(N), 120000)
                 page.wait_for_timeout(1500)
                 page.locator(".fs-play button").first.click()
-                page.wait_for_timeout(2000)
+                page.wait_for_timeout(4000)
                 chromium = [c for c in psutil.Process().children(recursive=True) if "chrom" in c.name().lower()]
                 f0, t0, c0, b0, w0 = _read(page, server, chromium)
                 page.wait_for_timeout(seconds * 1000)
@@ -130,36 +133,38 @@ def _readout(doc) -> tuple[int, float]:
     raise RuntimeError("no readout on the page")
 
 
+def beating(c: Client, seconds: float) -> None:
+    """Wait ``seconds``, reporting to the server every 0.5 s that the page of client ``c`` is open."""
+    for _ in range(int(seconds / 0.5)):
+        c.beat()
+        time.sleep(0.5)
+
+
 def client(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
     """As `served`, with a Bokeh client (`bokeh.client.pull_session`: the browser's protocol) instead of Chromium,
     so the server has the machine's CPU to itself; the client applies every frame in this process."""
     import panel.models  # noqa: F401  (Panel's Bokeh models, for the client's copy of the page)
     import psutil
-    from bokeh.client import pull_session
-    from bokeh.events import ButtonClick, DocumentReady
-    from bokeh.models import Button
 
     port = free_port()
     proc = start_server(port)
     server = psutil.Process(proc.pid)
     out = []
+    deep_stacks()
     try:
         for N, level in cases:
             args = {"N": str(N), "hydrodynamics": level, "speed": "20000", **{k: str(v) for k, v in START.items()}}
-            session = pull_session(url=f"http://127.0.0.1:{port}/app", arguments=args)
-            thread = threading.Thread(target=session._loop_until_closed, daemon=True)
-            thread.start()
-            session.document.callbacks.send_event(DocumentReady())  # as BokehJS does once the page is shown
-            play = next(m for m in session.document.models if isinstance(m, Button) and "fs-play" in m.css_classes)
-            session.document.callbacks.send_event(ButtonClick(play))
-            time.sleep(2.0)
-            (f0, t0), c0, w0 = _readout(session.document), _cpu([server]), time.time()
-            time.sleep(seconds)
-            (f1, t1), c1, w1 = _readout(session.document), _cpu([server]), time.time()
+            c = Client(f"http://127.0.0.1:{port}/app", args, apply=True)  # applies every frame, in this process
+            c.click("play")
+
+            beating(c, 4.0)
+            (f0, t0), c0, w0 = _readout(c.session.document), _cpu([server]), time.time()
+            beating(c, seconds)
+            (f1, t1), c1, w1 = _readout(c.session.document), _cpu([server]), time.time()
             out.append({"N": N, "level": level, "fps": (f1 - f0) / (w1 - w0), "speed": (t1 - t0) / (w1 - w0),
                         "server_cores": (c1 - c0) / (w1 - w0)})  # fmt: skip
-            session._connection.io_loop.add_callback(session.close)
-            thread.join(timeout=30)
+            c.close()
+            c.thread.join(timeout=30)
     finally:
         stop_server(proc)
     return out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import re
 import sys
 import threading
@@ -131,6 +132,34 @@ def test_the_run_computes_in_its_own_thread_ahead_of_the_view(explorer):
     assert run.time == t  # ... expires
     explorer.close()
     assert not explorer.active and not run.alive
+
+
+def test_a_served_page_that_stops_reporting_stops_its_computing(explorer, monkeypatch):
+    """A served page reports every second that it is open (`watch_page`); a closed tab's session lives on until the
+    server discards it, and while its page is silent the tick neither computes nor draws; a report resumes it."""
+    import app.explorer as ax
+
+    monkeypatch.setattr(ax, "PAGE_GONE_S", 0.3)
+    doc = rendered(explorer)
+    explorer.watch_page(doc)
+    beat = next(m for m in doc.roots if m.name == "fs-heartbeat")
+    assert not beat.visible and "setInterval" in json.dumps(doc.to_json(), default=str)  # the page's JavaScript
+    run = explorer._runs[0]
+    explorer.speed = 200.0
+
+    def open_page_and(done):  # the page's reports, as its JavaScript sends them (here at every tick)
+        return lambda: setattr(beat, "tags", [time.time()]) or done()
+
+    assert play_until(explorer, open_page_and(lambda: run.time > 50), timeout=30)
+    time.sleep(0.5)  # no report: the page is gone
+    frames = explorer.frames_drawn
+    assert explorer.tick() is False and explorer.frames_drawn == frames and explorer.playing
+    time.sleep(1.5)  # the run's last wish expires
+    t = run.time
+    time.sleep(1.0)
+    assert run.time == t
+    assert play_until(explorer, open_page_and(lambda: run.time > t + 20), timeout=30)  # the page reports again
+    assert explorer.frames_drawn > frames
 
 
 def test_bad_z0_gives_an_alert_not_an_exception(explorer):

@@ -422,6 +422,8 @@ def test_every_session_runs_a_simulation(load):
     # that stops reading), over the second half of the load
     t_end, last = load["changes"][-1]
     t_mid, before = next((t, c) for t, c in reversed(load["changes"]) if t < LOAD_S / 2)
+    rates = sorted((b - a) / (t_end - t_mid) for a, b in zip(before, last, strict=True))
+    assert rates[len(rates) // 2] >= 5.0, f"frames/s per client in the second half of the load: {rates}"
     stalled = [FIBERS[i] for i, (a, b) in enumerate(zip(before, last, strict=True)) if b <= a]
     assert not stalled, (
         f"no frame reached the clients of {stalled} in the last {t_end - t_mid:.0f} s; frames per client "
