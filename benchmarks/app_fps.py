@@ -31,8 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 sys.path.insert(0, str(ROOT / "tests"))
 from load_clients import Client, deep_stacks  # noqa: E402
-
-from app.testing import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, text, wait_text  # noqa: E402
+from serving import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, text, wait_text  # noqa: E402
 
 START = {"A": 0.2, "z0": 15.0}
 

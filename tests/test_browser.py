@@ -25,7 +25,7 @@ pytestmark = [pytest.mark.browser, pytest.mark.timeout(300)]
 playwright = pytest.importorskip("playwright.sync_api")
 pytest.importorskip("panel")
 
-from app.testing import (  # noqa: E402
+from serving import (  # noqa: E402
     CANVASES,
     CHROMIUM,
     CHROMIUM_ARGS,

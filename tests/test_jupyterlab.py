@@ -36,7 +36,7 @@ playwright = pytest.importorskip("playwright.sync_api")
 pytest.importorskip("panel")
 pytest.importorskip("jupyterlab", reason="jupyterlab is not installed (environment.txt pins it)")
 
-from app.testing import CHROMIUM, CHROMIUM_ARGS, FIND_TEXT, free_port  # noqa: E402
+from serving import CHROMIUM, CHROMIUM_ARGS, FIND_TEXT, free_port  # noqa: E402
 
 NOTEBOOK = ROOT / "notebooks" / "05_modes_and_gamma.ipynb"
 VIEWPORT = {"width": 1280, "height": 900}
