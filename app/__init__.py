@@ -2,7 +2,7 @@
 
 from .explorer import Explorer, warm_up
 
-__all__ = ["Explorer", "NotebookExplorer", "embed", "warm_up"]
+__all__ = ["Explorer", "NotebookExplorer", "embed", "inline_stylesheets", "warm_up"]
 
 
 class NotebookExplorer(Explorer):
@@ -26,6 +26,46 @@ class NotebookExplorer(Explorer):
         if self._view is not None:
             pn.io.push_notebook(self._view)
         return moved
+
+    def _repr_mimebundle_(self, include=None, exclude=None):
+        """Jupyter's display: through jupyter_bokeh's widget with Panel's stylesheets inlined (offline, Panel's
+        own ipywidget display links them from its CDN); else Panel's display. Panel sends the readout's HTML
+        pane its stylesheets anew, linked, with each new text: offline those three (the theme's and the loading
+        spinner's, for that pane) fail."""
+        import panel as pn
+
+        if pn.config.comms != "ipywidgets":
+            return self.panel()._repr_mimebundle_(include, exclude)
+        from bokeh.document import Document
+        from jupyter_bokeh.widgets import BokehModel
+
+        model = self.panel().get_root(Document())
+        inline_stylesheets(model, {})
+        widget = BokehModel(model, combine_events=True)
+        return widget._repr_mimebundle_(include=include, exclude=exclude)
+
+
+def inline_stylesheets(model, inlined: dict) -> int:
+    """Replace the stylesheets that Bokeh ``model`` and its children link from Panel's CDN by the same files from the
+    installed Panel, inlined (``inlined``: path → InlineStyleSheet, one per file and document, shared: the page
+    gets each file once); return how many models changed."""
+    from bokeh.models import ImportedStyleSheet, InlineStyleSheet, UIElement
+    from panel.io.resources import CDN_DIST, DIST_DIR
+
+    n = 0
+    for m in model.select({"type": UIElement}):
+        sheets, changed = list(m.stylesheets), False
+        for i, sheet in enumerate(sheets):
+            if isinstance(sheet, ImportedStyleSheet) and sheet.url.startswith(CDN_DIST):
+                path = DIST_DIR / sheet.url[len(CDN_DIST) :].split("?")[0]
+                if path.is_file():
+                    if str(path) not in inlined:
+                        inlined[str(path)] = InlineStyleSheet(css=path.read_text(encoding="utf-8"))
+                    sheets[i], changed = inlined[str(path)], True
+        if changed:
+            m.stylesheets = sheets
+            n += 1
+    return n
 
 
 def embed(**params) -> NotebookExplorer:

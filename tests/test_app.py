@@ -609,6 +609,31 @@ def test_displays_in_a_notebook():
     ex.close()
 
 
+def test_the_notebook_explorer_inlines_panels_stylesheets():
+    """Offline, stylesheets linked from Panel's CDN fail: `inline_stylesheets` puts the installed files' text in
+    their place, one shared model per file."""
+    from bokeh.models import ImportedStyleSheet, InlineStyleSheet, UIElement
+    from panel.io.resources import CDN_DIST, DIST_DIR
+
+    from app import inline_stylesheets
+
+    ex = Explorer()
+    model = ex.panel().get_root(Document())
+
+    def sheets(kind):
+        return [s for m in model.select({"type": UIElement}) for s in m.stylesheets if isinstance(s, kind)]
+
+    linked = {s.url for s in sheets(ImportedStyleSheet) if s.url.startswith(CDN_DIST)}
+    assert len(linked) >= 4  # Panel's theme and its widgets' stylesheets
+    assert inline_stylesheets(model, {}) > 0
+    assert not [s for s in sheets(ImportedStyleSheet) if s.url.startswith(CDN_DIST)]
+    inlined = {id(s): s for s in sheets(InlineStyleSheet)}
+    texts = {(DIST_DIR / u[len(CDN_DIST) :].split("?")[0]).read_text(encoding="utf-8") for u in linked}
+    assert texts <= {s.css for s in inlined.values()}
+    assert len([s for s in inlined.values() if s.css in texts]) == len(texts)  # one model per file
+    ex.close()
+
+
 def test_unstable_planes_are_not_accumulation_planes():
     import pandas as pd
 

@@ -76,6 +76,25 @@ GEOMETRY = (
 }"""
 )
 
+#: JS: the stylesheets the explorer's elements link (``<link>`` in its shadow roots) from outside the page's server
+EXPLORER_LINKS = (
+    "() => {"
+    + FIND
+    + """
+  let n = find(document, '.fs-play');
+  if (!n) return null;
+  while (n.getRootNode() !== document) n = n.getRootNode().host;
+  const out = [];
+  (function walk(root) {
+    for (const el of root.querySelectorAll('*')) {
+      if (el.shadowRoot) walk(el.shadowRoot);
+      if (el.tagName === 'LINK' && el.href && !el.href.startsWith(location.origin)) out.push(el.href);
+    }
+  })(n.shadowRoot || n);
+  return [...new Set(out)];
+}"""
+)
+
 #: JS: count, from now on, the changes of the beads' sources (a ColumnDataSource with columns x and z that is
 #: not empty): each is one frame applied by Bokeh in the page
 COUNT_FRAMES = """() => {
@@ -191,8 +210,13 @@ def notebook(lab):
 
 def test_explorer_renders_offline(notebook):
     page, blocked = notebook
+    # no script from outside: Panel's and Bokeh's JavaScript are inlined
     scripts = [u for u in blocked if not u.split("?")[0].endswith(".css")]
     assert not scripts, f"the notebook asked for scripts outside the local server: {scripts}"
+    # nor a stylesheet for the explorer (`embed` inlines Panel's CSS; the notebook's static HoloViews plots still
+    # link four of Panel's stylesheets from its CDN, and render without them)
+    links = page.evaluate(EXPLORER_LINKS)
+    assert links == [], f"the explorer links stylesheets from outside: {links}"
     drawn = page.evaluate(
         "() => {"
         + FIND
@@ -257,4 +281,4 @@ def test_play_moves_the_fiber_and_every_frame_reaches_the_page(notebook):
     # every frame the kernel drew reached the page (a few may be merged when the page lags behind)
     assert received >= 0.7 * drawn, f"{received:.1f} frames/s reached the page of {drawn:.1f} drawn"
     assert received >= MIN_FPS, f"{received:.1f} frames/s reached the page (at least {MIN_FPS} wanted)"
-    assert not [u for u in blocked if not u.split("?")[0].endswith(".css")]
+    assert not [u for u in blocked if not u.split("?")[0].endswith(".css")]  # nor while playing
