@@ -52,24 +52,37 @@ FIND = "function find(root, sel) { const e = root.querySelector(sel); if (e) ret
     " for (const el of root.querySelectorAll('*')) if (el.shadowRoot) { const r = find(el.shadowRoot, sel);" \
     " if (r) return r; } return null; }"  # fmt: skip
 
-#: JS: the explorer's outermost element (climbing out of the shadow roots from its Play button) against the
-#: output area and the notebook around it: their left and right edges, and how far anything inside reaches
-GEOMETRY = (
-    "() => {"
-    + FIND
+#: JS helpers: ``explorer()``, the explorer's outermost element (climbing out of the shadow roots from its Play
+#: button) or null; ``walk(root, f)``, f(el) for every element below ``root``, through open shadow roots
+EXPLORER_JS = (
+    FIND
     + """
+function explorer() {
   let n = find(document, '.fs-play');
   if (!n) return null;
   while (n.getRootNode() !== document) n = n.getRootNode().host;
+  return n;
+}
+function walk(root, f) {
+  for (const el of root.querySelectorAll('*')) { if (el.shadowRoot) walk(el.shadowRoot, f); f(el); }
+}
+"""
+)
+
+#: JS: the explorer against the output area and the notebook around it: their left and right edges, and how far
+#: anything inside reaches
+GEOMETRY = (
+    "() => {"
+    + EXPLORER_JS
+    + """
+  const n = explorer();
+  if (!n) return null;
   const out = n.closest('.jp-OutputArea-output'), notebook = n.closest('.jp-Notebook');
   let left = Infinity, right = -Infinity;
-  (function walk(root) {
-    for (const el of root.querySelectorAll('*')) {
-      if (el.shadowRoot) walk(el.shadowRoot);
-      const r = el.getBoundingClientRect();
-      if (r.width > 0 && r.height > 0) { left = Math.min(left, r.left); right = Math.max(right, r.right); }
-    }
-  })(n.shadowRoot || n);
+  walk(n.shadowRoot || n, el => {
+    const r = el.getBoundingClientRect();
+    if (r.width > 0 && r.height > 0) { left = Math.min(left, r.left); right = Math.max(right, r.right); }
+  });
   const box = e => { const r = e.getBoundingClientRect(); return {left: r.left, right: r.right, scroll: e.scrollWidth,
                                                                   client: e.clientWidth}; };
   return {explorer: box(n), content: {left, right}, output: box(out), notebook: box(notebook)};
@@ -79,18 +92,14 @@ GEOMETRY = (
 #: JS: the stylesheets the explorer's elements link (``<link>`` in its shadow roots) from outside the page's server
 EXPLORER_LINKS = (
     "() => {"
-    + FIND
+    + EXPLORER_JS
     + """
-  let n = find(document, '.fs-play');
+  const n = explorer();
   if (!n) return null;
-  while (n.getRootNode() !== document) n = n.getRootNode().host;
   const out = [];
-  (function walk(root) {
-    for (const el of root.querySelectorAll('*')) {
-      if (el.shadowRoot) walk(el.shadowRoot);
-      if (el.tagName === 'LINK' && el.href && !el.href.startsWith(location.origin)) out.push(el.href);
-    }
-  })(n.shadowRoot || n);
+  walk(n.shadowRoot || n, el => {
+    if (el.tagName === 'LINK' && el.href && !el.href.startsWith(location.origin)) out.push(el.href);
+  });
   return [...new Set(out)];
 }"""
 )
