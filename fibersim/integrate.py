@@ -81,35 +81,47 @@ REFRESH_AT_LEVEL = tuple(float(level.refresh) if level.correction else 0.0 for l
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
+def _force(pos: np.ndarray, level: int, elastic: np.ndarray) -> np.ndarray:
+    """The beads' elastic force (N, 3), elastic = (k, l0, A), with the contact repulsion at the near-field levels."""
+    force = elastic_force(pos, elastic[0], elastic[1], elastic[2])
+    if NEAR_FIELD_AT_LEVEL[level]:
+        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
+    return force
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _velocity_and_jacobian(
+    pos: np.ndarray, m: np.ndarray, u_amb: np.ndarray, level: int, flow: np.ndarray, elastic: np.ndarray
+) -> tuple:
+    """f = u_amb + M F (3N,) and the W-method Jacobian ``M K + ∂v0/∂r`` (3N, 3N) for mobility ``m`` (3N, 3N) and
+    ambient velocity ``u_amb`` (3N,); K includes the contact stiffness at the near-field levels."""
+    n = pos.shape[0]
+    kmat = elastic_stiffness(pos, elastic[0], elastic[1], elastic[2])
+    if NEAR_FIELD_AT_LEVEL[level]:
+        contact_stiffness(pos, CONTACT_RANGE, CONTACT_STRENGTH, kmat)
+    f = u_amb + m @ _force(pos, level, elastic).reshape(3 * n)
+    jac = m @ kmat
+    for i in range(n):
+        jac[3 * i, 3 * i + 2] += flow[1] + 2.0 * flow[2] * pos[i, 2]
+    return f, jac
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rhs(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> np.ndarray:
     """Right-hand side f(y) (3N,) for flattened positions y (3N,); elastic = (k, l0, A); at the near-field levels
     the force includes the contact repulsion (`fibersim.forces.contact_force`)."""
     n = y.shape[0] // 3
     pos = y.reshape((n, 3))
-    force = elastic_force(pos, elastic[0], elastic[1], elastic[2])
-    if NEAR_FIELD_AT_LEVEL[level]:
-        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
-    return bead_velocity(pos, force, level, walls, h, flow).reshape(3 * n)
+    return bead_velocity(pos, _force(pos, level, elastic), level, walls, h, flow).reshape(3 * n)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> tuple:
     """f(y) (3N,) and the W-method Jacobian ``M K + ∂v0/∂r`` (3N, 3N); K includes the contact stiffness at the
     near-field levels."""
-    n = y.shape[0] // 3
-    pos = y.reshape((n, 3))
-    k, l0, a_bend = elastic[0], elastic[1], elastic[2]
+    pos = y.reshape((y.shape[0] // 3, 3))
     m, u_amb = mobility_and_ambient(pos, level, walls, h, flow)
-    force = elastic_force(pos, k, l0, a_bend)
-    kmat = elastic_stiffness(pos, k, l0, a_bend)
-    if NEAR_FIELD_AT_LEVEL[level]:
-        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
-        contact_stiffness(pos, CONTACT_RANGE, CONTACT_STRENGTH, kmat)
-    f = u_amb + m @ force.reshape(3 * n)
-    jac = m @ kmat
-    for i in range(n):
-        jac[3 * i, 3 * i + 2] += flow[1] + 2.0 * flow[2] * pos[i, 2]
-    return f, jac
+    return _velocity_and_jacobian(pos, m, u_amb, level, flow, elastic)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -121,10 +133,7 @@ def rhs_with(
     n = y.shape[0] // 3
     pos = y.reshape((n, 3))
     corr = held_correction(y, level, held)
-    force = elastic_force(pos, elastic[0], elastic[1], elastic[2])
-    if NEAR_FIELD_AT_LEVEL[level]:
-        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
-    return bead_velocity_with(pos, force, level, walls, h, flow, corr).reshape(3 * n)
+    return bead_velocity_with(pos, _force(pos, level, elastic), level, walls, h, flow, corr).reshape(3 * n)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -133,21 +142,9 @@ def rhs_and_jacobian_with(
 ) -> tuple:
     """`rhs_and_jacobian` with the correction the level holds (``held``, `held_correction`; ignored by a level
     without one)."""
-    n = y.shape[0] // 3
-    pos = y.reshape((n, 3))
-    corr = held_correction(y, level, held)
-    k, l0, a_bend = elastic[0], elastic[1], elastic[2]
-    m, u_amb = mobility_and_ambient_with(pos, level, walls, h, flow, corr)
-    force = elastic_force(pos, k, l0, a_bend)
-    kmat = elastic_stiffness(pos, k, l0, a_bend)
-    if NEAR_FIELD_AT_LEVEL[level]:
-        contact_force(pos, CONTACT_RANGE, CONTACT_STRENGTH, force)
-        contact_stiffness(pos, CONTACT_RANGE, CONTACT_STRENGTH, kmat)
-    f = u_amb + m @ force.reshape(3 * n)
-    jac = m @ kmat
-    for i in range(n):
-        jac[3 * i, 3 * i + 2] += flow[1] + 2.0 * flow[2] * pos[i, 2]
-    return f, jac
+    pos = y.reshape((y.shape[0] // 3, 3))
+    m, u_amb = mobility_and_ambient_with(pos, level, walls, h, flow, held_correction(y, level, held))
+    return _velocity_and_jacobian(pos, m, u_amb, level, flow, elastic)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
