@@ -22,9 +22,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..flow import bead_ambient_strain, bead_free_stream
+from ..flow import bead_ambient_strain
 from .multiblob import SHELL_12S, many_body_part
-from .stokesian import _rigid_strain_rhs, _symmetrise, grand_mobility, sd_lubrication
+from .stokesian import grand_mobility, mixed_matrix, mixed_mobility_and_ambient, mixed_velocity, sd_lubrication
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -59,15 +59,7 @@ def _system_with(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray, corr:
                     lv[ro, 11 * c + m] = row[11 * c + m] + corr[ro, 6 * c + m]
                 for m in range(5):  # L J: strain columns negated
                     lv[ro, 11 * c + 6 + m] = -(row[11 * c + 6 + m] + corr[ro, 6 * n + 5 * c + m])
-    p = lv @ g
-    a = np.empty((nt, nt))
-    for i in range(n):
-        for k in range(6):
-            a[11 * i + k] = p[6 * i + k]
-            a[11 * i + k, 11 * i + k] += 1.0
-        for k in range(6, 11):
-            a[11 * i + k] = g[11 * i + k]
-    return a, g, einf
+    return mixed_matrix(lv, g), g, einf
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -75,19 +67,8 @@ def mbsd_mr_velocity_with(
     pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow: np.ndarray, corr: np.ndarray
 ) -> np.ndarray:
     """Bead velocities (N, 3) under forces (N, 3) with the held many-body correction ``corr`` (6N, 11N)."""
-    n = pos.shape[0]
     a, g, einf = _system_with(pos, walls, h, flow, corr)
-    b = _rigid_strain_rhs(einf, n)
-    for i in range(n):
-        for k in range(3):
-            b[11 * i + k] = force[i, k]
-    y = np.linalg.solve(a, b)
-    v = g @ y
-    u = bead_free_stream(pos, flow, True).reshape((n, 3))
-    for i in range(n):
-        for k in range(3):
-            u[i, k] = v[11 * i + k] + u[i, k]
-    return u
+    return mixed_velocity(a, g, einf, pos, force, flow)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -96,23 +77,8 @@ def mbsd_mr_mobility_and_ambient_with(
 ) -> tuple:
     """Bead mobility (3N, 3N) and ambient velocity (3N,) with the held correction ``corr`` (6N, 11N): the
     mixed problem for 3N + 1 right-hand sides, as `stokesian.sd_mobility_and_ambient`."""
-    n = pos.shape[0]
     a, g, einf = _system_with(pos, walls, h, flow, corr)
-    rhs = np.zeros((11 * n, 3 * n + 1))
-    for i in range(n):
-        for k in range(3):
-            rhs[11 * i + k, 3 * i + k] = 1.0
-    rhs[:, 3 * n] = _rigid_strain_rhs(einf, n)
-    y = np.linalg.solve(a, rhs)
-    g_u = np.empty((3 * n, 11 * n))
-    for i in range(n):
-        for k in range(3):
-            g_u[3 * i + k] = g[11 * i + k]
-    v = g_u @ y
-    m = np.ascontiguousarray(v[:, : 3 * n])
-    u = bead_free_stream(pos, flow, True) + v[:, 3 * n]
-    _symmetrise(m)
-    return m, u
+    return mixed_mobility_and_ambient(a, g, einf, pos, flow)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

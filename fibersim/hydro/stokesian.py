@@ -273,8 +273,17 @@ def sd_mobility_and_ambient(pos: np.ndarray, walls: bool, h: float, flow: np.nda
     component, and the ambient strain): one LU of the 11N system instead of the inverses of G (11N) and R_VV
     (6N) that `sd_mobility_from_resistance` takes; the same to round-off, and cheaper.
     """
-    n = pos.shape[0]
     a, g, einf = _sd_system(pos, walls, h, flow)
+    return mixed_mobility_and_ambient(a, g, einf, pos, flow)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def mixed_mobility_and_ambient(
+    a: np.ndarray, g: np.ndarray, einf: np.ndarray, pos: np.ndarray, flow: np.ndarray
+) -> tuple:
+    """Bead mobility (3N, 3N) and ambient velocity (3N,) from the mixed problem (matrix ``a``, G, E∞): solved for
+    3N + 1 right-hand sides (`sd_mobility_and_ambient`)."""
+    n = pos.shape[0]
     rhs = np.zeros((11 * n, 3 * n + 1))
     for i in range(n):
         for k in range(3):
@@ -352,7 +361,6 @@ def _sd_system(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tupl
     lmat = sd_lubrication(pos, walls, h)
     einf = bead_ambient_strain(pos, flow)
     nt = 11 * n
-    a = np.empty((nt, nt))
     lv = np.empty((6 * n, nt))
     for i in range(n):
         for k in range(6):
@@ -362,14 +370,23 @@ def _sd_system(pos: np.ndarray, walls: bool, h: float, flow: np.ndarray) -> tupl
                     lv[6 * i + k, 11 * c + m] = row[11 * c + m]
                 for m in range(6, 11):
                     lv[6 * i + k, 11 * c + m] = -row[11 * c + m]  # L J: strain columns negated
+    return mixed_matrix(lv, g), g, einf
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def mixed_matrix(lv: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The mixed problem's matrix (11N, 11N) from the lubrication's (U, Ω) rows L J (6N, 11N, strain columns
+    negated) and the grand mobility G (11N, 11N): rows ``y_V + (L J G y)_V`` and ``(G y)_E`` (`sd_velocity`)."""
+    n = g.shape[0] // 11
     p = lv @ g
+    a = np.empty((11 * n, 11 * n))
     for i in range(n):
         for k in range(6):
             a[11 * i + k] = p[6 * i + k]
             a[11 * i + k, 11 * i + k] += 1.0
         for k in range(6, 11):
             a[11 * i + k] = g[11 * i + k]
-    return a, g, einf
+    return a
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -393,8 +410,16 @@ def sd_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow:
     ``V = (G y)_V``. One 11N solve instead of the 11N and 6N inverses of `sd_mobility_from_resistance`, with
     the same result to round-off: what the integrator's stage evaluations use.
     """
-    n = pos.shape[0]
     a, g, einf = _sd_system(pos, walls, h, flow)
+    return mixed_velocity(a, g, einf, pos, force, flow)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def mixed_velocity(
+    a: np.ndarray, g: np.ndarray, einf: np.ndarray, pos: np.ndarray, force: np.ndarray, flow: np.ndarray
+) -> np.ndarray:
+    """Bead velocities (N, 3) under forces (N, 3) from the mixed problem (matrix ``a``, G, E∞: `sd_velocity`)."""
+    n = pos.shape[0]
     b = _rigid_strain_rhs(einf, n)
     for i in range(n):
         for k in range(3):
