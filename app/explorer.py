@@ -48,9 +48,9 @@ FRAME_MS = 40
 LEAD_S = 2.0
 #: the traces get their new samples every this many frames (the beads every frame)
 TRACE_EVERY = 3
-#: a served page reports every second that it is open (`watch_page`); after this long without a report its
+#: a served page reports every 2 s that it is open (`watch_page`); after this long without a report its
 #: fibers stop computing (a closed tab, a lost connection) until the page reports again
-PAGE_GONE_S = 3.0
+PAGE_GONE_S = 5.0
 
 
 class Explorer(pn.viewable.Viewer):
@@ -464,7 +464,7 @@ class Explorer(pn.viewable.Viewer):
         return self.panel()
 
     def watch_page(self, doc) -> None:
-        """Have the served page in Bokeh Document ``doc`` report every second that it is open; while it does not
+        """Have the served page in Bokeh Document ``doc`` report every 2 s that it is open; while it does not
         (a closed tab: its session lives on until the server discards it, 15-30 s later), nothing is computed."""
         beat = layout.page_heartbeat(doc)
         self._page_seen = time.perf_counter()  # the page is loading

@@ -109,11 +109,11 @@ def control_column(
 
 
 def page_heartbeat(doc) -> Div:
-    """A hidden model in Bokeh Document ``doc`` whose ``tags`` the page sets to the time every second, from when
+    """A hidden model in Bokeh Document ``doc`` whose ``tags`` the page sets to the time every 2 s, from when
     the page is shown (Bokeh's ``document_ready`` event): a served explorer hears from it while its page is open."""
     beat = Div(visible=False, name="fs-heartbeat")
     doc.add_root(beat)
-    tick = "beat.tags = [Date.now()]; setInterval(() => { beat.tags = [Date.now()] }, 1000)"
+    tick = "beat.tags = [Date.now()]; setInterval(() => { beat.tags = [Date.now()] }, 2000)"
     doc.js_on_event("document_ready", CustomJS(args={"beat": beat}, code=tick))
     return beat
 

@@ -17,6 +17,7 @@ connection that drops, closed or not, as after a browser tab.
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import sys
@@ -58,7 +59,7 @@ class Client:
         self.changes += 1
 
     def beat(self) -> None:
-        """Report, as the page does every second, that this client is open."""
+        """Report, as the page does every 2 s, that this client is open."""
         self.session._connection.io_loop.add_callback(lambda: setattr(self.heartbeat, "tags", [time.time()]))
 
     def click(self, name: str) -> None:
@@ -97,9 +98,10 @@ def main() -> None:
         c.click("play")
 
     def report() -> None:
-        while True:
-            for c in clients:
-                c.beat()
+        for k in itertools.count():
+            if k % 4 == 0:  # every 2 s, as the page does
+                for c in clients:
+                    c.beat()
             say(
                 t=time.monotonic(),
                 changes=[c.changes for c in clients],
