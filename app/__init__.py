@@ -40,18 +40,19 @@ class NotebookExplorer(Explorer):
         from jupyter_bokeh.widgets import BokehModel
 
         model = self.panel().get_root(Document())
-        inline_stylesheets(model, {})
+        inline_stylesheets(model)
         widget = BokehModel(model, combine_events=True)
         return widget._repr_mimebundle_(include=include, exclude=exclude)
 
 
-def inline_stylesheets(model, inlined: dict) -> int:
+def inline_stylesheets(model) -> int:
     """Replace the stylesheets that Bokeh ``model`` and its children link from Panel's CDN by the same files from the
-    installed Panel, inlined (``inlined``: path → InlineStyleSheet, one per file and document, shared: the page
-    gets each file once); return how many models changed."""
+    installed Panel, inlined (one shared InlineStyleSheet per file: the page gets each file once); return how many
+    models changed."""
     from bokeh.models import ImportedStyleSheet, InlineStyleSheet, UIElement
     from panel.io.resources import CDN_DIST, DIST_DIR
 
+    inlined: dict[str, InlineStyleSheet] = {}
     n = 0
     for m in model.select({"type": UIElement}):
         sheets, changed = list(m.stylesheets), False

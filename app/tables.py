@@ -3,7 +3,7 @@
 The shipped table (``fibersim.planes.shipped.load_planes()``, from ``fibersim/data/planes.csv``)
 is optional: without it the app draws no z_c curves and says so. It is read
 again whenever the file changes, so a table that appears while the server
-runs is picked up by the next session or reset.
+runs is picked up by the next browser session or reset.
 """
 
 from __future__ import annotations

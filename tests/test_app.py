@@ -625,7 +625,7 @@ def test_the_notebook_explorer_inlines_panels_stylesheets():
 
     linked = {s.url for s in sheets(ImportedStyleSheet) if s.url.startswith(CDN_DIST)}
     assert len(linked) >= 4  # Panel's theme and its widgets' stylesheets
-    assert inline_stylesheets(model, {}) > 0
+    assert inline_stylesheets(model) > 0
     assert not [s for s in sheets(ImportedStyleSheet) if s.url.startswith(CDN_DIST)]
     inlined = {id(s): s for s in sheets(InlineStyleSheet)}
     texts = {(DIST_DIR / u[len(CDN_DIST) :].split("?")[0]).read_text(encoding="utf-8") for u in linked}

@@ -239,8 +239,7 @@ class Clients:
         )  # fmt: skip
         self.proc.stdin.write(json.dumps(fibers) + "\n")
         self.proc.stdin.flush()
-        self.n = len(fibers)
-        self.changes, self.connected, self.closed = [0] * self.n, [False] * self.n, None
+        self.changes, self.connected, self.closed = [0] * len(fibers), [False] * len(fibers), None
         self.opened = threading.Event()
         self.open_s = None
         threading.Thread(target=self._read, daemon=True).start()
