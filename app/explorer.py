@@ -343,8 +343,10 @@ class Explorer(pn.viewable.Viewer):
                     continue
                 shown = self._shown[slot]
                 run.want(id(self), shown + self.speed * LEAD_S, self.speed)
-                # at the chosen speed, or as fast as it is computed: smoothly, a chunk behind the computing
-                rate = min(self.speed, run.progress() or self.speed)
+                # at the chosen speed while half the lead is computed, else as fast as it is computed: smoothly, a
+                # chunk behind the computing
+                ahead = run.time - shown >= 0.5 * self.speed * LEAD_S
+                rate = self.speed if ahead else min(self.speed, run.progress() or self.speed)
                 target = min(shown + rate * wall, run.time)
                 if target > shown:
                     moved = True

@@ -234,13 +234,15 @@ class Run:
         return self._thread is not None and self._thread.is_alive()
 
     def progress(self, window: float = 2.0) -> float | None:
-        """Simulated time computed per wall second over the last ``window`` seconds (None before two chunks)."""
+        """Simulated time computed per wall second, from the end of the last chunk but one that ended at least
+        ``window`` seconds ago (else the first) until now; None before two chunks. A run that waits seconds for its
+        turns gets a steady rate, so its viewers play smoothly a chunk behind it."""
         with self._lock:
-            now = time.perf_counter()
-            recent = [p for p in self._progress if p[0] >= now - window] or list(self._progress)[-2:]
-        if len(recent) < 2 or recent[-1][0] <= recent[0][0]:
+            now, entries = time.perf_counter(), list(self._progress)
+        if len(entries) < 2:
             return None
-        return (recent[-1][1] - recent[0][1]) / (recent[-1][0] - recent[0][0])
+        start = next((p for p in reversed(entries[:-1]) if p[0] <= now - window), entries[0])
+        return (entries[-1][1] - start[1]) / max(now - start[0], 1e-3)
 
     def want(self, watcher: int, until: float, speed: float) -> None:
         """``watcher`` wants the run computed up to ``until`` (t0), sampled for play at ``speed`` (t0/s)."""

@@ -134,6 +134,28 @@ def test_the_run_computes_in_its_own_thread_ahead_of_the_view(explorer):
     assert not explorer.active and not run.alive
 
 
+def test_a_run_that_waits_long_for_its_turns_is_shown_moving_at_every_frame(explorer, monkeypatch):
+    """A classroom's runs share the computing turns, so each computes a chunk every few seconds: its view plays
+    on between the chunks at the rate it is computed (a chunk behind), instead of catching up and standing still."""
+
+    class Scarce(runner.Turns):
+        def __exit__(self, *exc):
+            super().__exit__(*exc)
+            time.sleep(1.2)  # the other runs' turns
+
+    monkeypatch.setattr(runner, "TURNS", Scarce(1))
+    rendered(explorer)
+    explorer.speed = 20000.0
+    run = explorer._runs[0]
+    assert play_until(explorer, lambda: len(run._progress) >= 3, timeout=60)
+    moved = []
+    for _ in range(100):  # 4 s of frames at 40 ms
+        moved.append(explorer.tick())
+        time.sleep(0.04)
+    assert np.mean(moved) > 0.8, f"{np.mean(moved):.2f} of the frames moved; progress {run.progress()}"
+    assert explorer.time <= run.time
+
+
 def test_a_served_page_that_stops_reporting_stops_its_computing(explorer, monkeypatch):
     """A served page reports every second that it is open (`watch_page`); a closed tab's session lives on until the
     server discards it, and while its page is silent the tick neither computes nor draws; a report resumes it."""
