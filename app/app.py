@@ -24,5 +24,6 @@ explorer.watch_page(pn.state.curdoc)  # a closed tab stops computing within seco
 explorer.param.watch(lambda *es: pn.state.location.update_query(**{e.name: e.new for e in es}), list(URL_PARAMETERS))
 pn.Column(
     pn.pane.Markdown("## fibersim · flexible fibers in Poiseuille flow between two walls", margin=(0, 10)),
-    pn.Tabs(("explorer", explorer), ("sorting designer", Designer()), sizing_mode="stretch_width"),
+    # dynamic: a tab's models are made when it is shown, so the explorer's frames travel in a smaller document
+    pn.Tabs(("explorer", explorer), ("sorting designer", Designer()), dynamic=True, sizing_mode="stretch_width"),
 ).servable(title="fibersim explorer")
