@@ -377,7 +377,8 @@ class Explorer(pn.viewable.Viewer):
             t, zm, kappa = run.history(self._traced[slot], target)
             self._traced[slot] = target
             if len(t):
-                fig.trace[slot].stream({"t": t, "z_m": zm, "kappa": kappa}, rollover=TRACE_LENGTH)
+                new = {"t": t.tolist(), "z_m": zm.tolist(), "kappa": kappa.tolist()}  # inline, not binary buffers
+                fig.trace[slot].stream(new, rollover=TRACE_LENGTH)
         ts, pos, flips = run.state(target)
         fig.show_beads(slot, pos)
         if len(flips) > self._flips_shown[slot]:
@@ -387,7 +388,8 @@ class Explorer(pn.viewable.Viewer):
             z_f = np.array([f.z_f for f in new])
             inv_tau = 1.0 / np.diff(np.r_[before, t_f])
             fig.flips[slot].stream(
-                {"t": t_f, "z_f": z_f, "z_tau": z_f, "inv_tau": inv_tau, "A": [run.model.A] * len(new)}
+                {"t": t_f.tolist(), "z_f": z_f.tolist(), "z_tau": z_f.tolist(), "inv_tau": inv_tau.tolist(),
+                 "A": [run.model.A] * len(new)}
             )
             self._flips_shown[slot] = len(flips)
         if full or self.frames_drawn % (2 * TRACE_EVERY) == 0:

@@ -10,7 +10,7 @@ data `Figures.set_model` replaces when they change.
 from __future__ import annotations
 
 import numpy as np
-from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d, Span
+from bokeh.models import AllIndices, AllLabels, ColumnDataSource, GlyphRenderer, Range1d, Span, UnionRenderers
 from bokeh.plotting import figure
 
 from fibersim.observables import jeffery_frequency, poiseuille_shear_rate
@@ -25,8 +25,9 @@ TABLE_STYLE = {True: ("#222222", "solid", "circle"), False: ("#777777", "dashed"
 MODE_COLOURS = ("#cfe2f3", "#d9ead3", "#fce5cd")
 #: samples kept in each trace source (the oldest roll over)
 TRACE_LENGTH = 4000
-#: the figures' tools; the 2D canvas, not WebGL (emulated in software in a browser without a GPU)
-TOOLS = dict(tools="save,pan,wheel_zoom,box_zoom,reset", toolbar_location="above", output_backend="canvas")
+#: the figures' tools (no box zoom: its overlay and handles are 8 models a figure); the 2D canvas, not WebGL
+#: (emulated in software in a browser without a GPU)
+TOOLS = dict(tools="save,pan,wheel_zoom,reset", toolbar_location="above", output_backend="canvas")
 
 
 def _fig(title: str, width: int, height: int, **kw) -> figure:
@@ -35,16 +36,29 @@ def _fig(title: str, width: int, height: int, **kw) -> figure:
 
 
 def _walls(fig: figure, h: float) -> list:
-    """Grey bands for the walls and dashed lines for the planes v0 = 0 (shown without walls)."""
-    marks = [
-        BoxAnnotation(top=0.0, fill_color="grey", fill_alpha=0.35, line_alpha=0, level="underlay"),
-        BoxAnnotation(bottom=h, fill_color="grey", fill_alpha=0.35, line_alpha=0, level="underlay"),
-        Span(location=0.0, dimension="width", line_color="grey", line_dash="dashed", visible=False),
-        Span(location=h, dimension="width", line_color="grey", line_dash="dashed", visible=False),
-    ]
-    for m in marks:
+    """Grey bands for the walls (one glyph of two strips) and dashed lines for the planes v0 = 0 (shown without
+    walls): the bands, then the two lines."""
+    bands = fig.hstrip(y0=[-10 * h, h], y1=[0.0, 11 * h], fill_color="grey", fill_alpha=0.35, line_alpha=0)
+    bands.level = "underlay"
+    lines = [Span(location=z, dimension="width", line_color="grey", line_dash="dashed", visible=False) for z in (0, h)]
+    for m in lines:
         fig.add_layout(m)
-    return marks
+    return [bands, *lines]
+
+
+def lean(figures: list[figure]) -> None:
+    """The same pictures with fewer Bokeh models (each frame's message costs Bokeh time in proportion to the
+    page's models): the glyphs of selected and muted points left to BokehJS ("auto": nothing here selects or
+    mutes), and one filter, selection policy and label policy (they hold no state) shared by all."""
+    every, union, labels = AllIndices(), UnionRenderers(), AllLabels()
+    for f in figures:
+        for r in f.renderers:
+            if isinstance(r, GlyphRenderer):
+                r.nonselection_glyph = r.muted_glyph = "auto"
+                r.view.filter = every
+                r.data_source.selection_policy = union
+        for axis in f.axis:
+            axis.major_label_policy = labels
 
 
 def known_planes(N: int, A: float, walls: bool, side_by_side: bool, level: str, planes: tables.Planes) -> dict:
@@ -156,6 +170,7 @@ class Figures:
             self.tau.scatter("z_tau", "inv_tau", source=self.flips[s], color=colour, size=6, line_color="black")
             self.phase.scatter("A", "z_f", source=self.flips[s], color=colour, size=4, alpha=0.8)
             self.phase.scatter("A", "z", source=self.star[s], color=colour, size=16, marker="star", line_color="black")
+        lean([*self.shape, *self.channel, self.zm, self.kappa, self.tau, self.phase])
 
     def _phase(self) -> figure:
         """The Γ diagram's background: mode regions and boundaries, the paper's points, the shipped curves."""
@@ -184,7 +199,7 @@ class Figures:
         """Redraw what depends on the model: walls, known planes, shipped curves, Jeffery's line."""
         for s in range(2):
             w = walls ^ bool(s)
-            for m, on in zip(self.wall_marks[s], (w, w, not w, not w) * 2, strict=True):
+            for m, on in zip(self.wall_marks[s], (w, not w, not w) * 2, strict=True):
                 if m.visible != on:
                     m.visible = on
         zc = known_planes(N, A, walls, side_by_side, level, self.planes)
@@ -208,7 +223,7 @@ class Figures:
             self.beads[slot].data = {"x": [], "z": []}
             return
         x, z = pos[:, 0] - pos[:, 0].mean(), pos[:, 2]
-        self.beads[slot].data = {"x": x, "z": z}
+        self.beads[slot].data = {"x": x.tolist(), "z": z.tolist()}  # lists: inline in the frame's message
         xr, zr = self.windows[slot]
         half = 0.5 * (len(x) - 1) * 1.01 + 1.5  # holds the straight fiber in any orientation
         lo, hi = float(z.min()), float(z.max())
