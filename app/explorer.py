@@ -384,12 +384,11 @@ class Explorer(pn.viewable.Viewer):
         if len(flips) > self._flips_shown[slot]:
             new = flips[self._flips_shown[slot] :]
             before = flips[self._flips_shown[slot] - 1].time if self._flips_shown[slot] else math.nan
-            t_f = np.array([f.time for f in new])
-            z_f = np.array([f.z_f for f in new])
-            inv_tau = 1.0 / np.diff(np.r_[before, t_f])
+            t_f = [f.time for f in new]
+            z_f = [f.z_f for f in new]
+            inv_tau = (1.0 / np.diff(np.r_[before, t_f])).tolist()
             fig.flips[slot].stream(
-                {"t": t_f.tolist(), "z_f": z_f.tolist(), "z_tau": z_f.tolist(), "inv_tau": inv_tau.tolist(),
-                 "A": [run.model.A] * len(new)}
+                {"t": t_f, "z_f": z_f, "z_tau": list(z_f), "inv_tau": inv_tau, "A": [run.model.A] * len(new)}
             )
             self._flips_shown[slot] = len(flips)
         if full or self.frames_drawn % (2 * TRACE_EVERY) == 0:
