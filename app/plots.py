@@ -10,7 +10,18 @@ data `Figures.set_model` replaces when they change.
 from __future__ import annotations
 
 import numpy as np
-from bokeh.models import AllIndices, AllLabels, ColumnDataSource, GlyphRenderer, Range1d, Span, UnionRenderers
+from bokeh.models import (
+    AllIndices,
+    AllLabels,
+    BasicTicker,
+    BasicTickFormatter,
+    ColumnDataSource,
+    GlyphRenderer,
+    LinearAxis,
+    Range1d,
+    Span,
+    UnionRenderers,
+)
 from bokeh.plotting import figure
 
 from fibersim.observables import jeffery_frequency, poiseuille_shear_rate
@@ -49,8 +60,10 @@ def _walls(fig: figure, h: float) -> list:
 def lean(figures: list[figure]) -> None:
     """The same pictures with fewer Bokeh models (each frame's message costs Bokeh time in proportion to the
     page's models): the glyphs of selected and muted points left to BokehJS ("auto": nothing here selects or
-    mutes), and one filter, selection policy and label policy (they hold no state) shared by all."""
+    mutes), and one filter, selection policy, label policy, ticker and tick formatter (they hold no state) shared by
+    all."""
     every, union, labels = AllIndices(), UnionRenderers(), AllLabels()
+    ticker, formatter = BasicTicker(), BasicTickFormatter()
     for f in figures:
         for r in f.renderers:
             if isinstance(r, GlyphRenderer):
@@ -59,6 +72,11 @@ def lean(figures: list[figure]) -> None:
                 r.data_source.selection_policy = union
         for axis in f.axis:
             axis.major_label_policy = labels
+            if isinstance(axis, LinearAxis):  # and its grid lines
+                axis.ticker, axis.formatter = ticker, formatter
+        for grid in f.grid:
+            if isinstance(grid.ticker, BasicTicker):
+                grid.ticker = ticker
 
 
 def known_planes(N: int, A: float, walls: bool, side_by_side: bool, level: str, planes: tables.Planes) -> dict:
@@ -182,15 +200,14 @@ class Figures:
         c1 = np.clip(h2 - self.planes.gamma1 * a, 0, h2)
         for (lo, hi), colour in zip([(c0, np.full_like(a, h2)), (c1, c0), (0 * a, c1)], MODE_COLOURS, strict=True):
             f.varea(x=a, y1=lo, y2=hi, fill_color=colour, fill_alpha=0.9, level="underlay")
-        f.line(a, c0, line_color="grey", line_dash="dashed")
-        f.line(a, c1, line_color="grey", line_dash="dotted")
+        f.multi_line([a, a], [c0, c1], line_color="grey", line_dash=["dashed", "dotted"])  # the Γ0 and Γ1 lines
         pts = paper_points_n10()
         pa, pz = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
         pe = np.array([p[2] or 0.0 for p in pts])
         f.segment(pa, pz - pe, pa, pz + pe, line_color="black")
         f.scatter(pa, pz, marker="square", size=7, line_color="black", fill_color="white")
-        for x, y, text in ((1.2, h2 - 3, "mode 1"), (0.03, h2 - 9, "mode 2"), (0.012, 2, "mode 3")):
-            f.text(x=[x], y=[y], text=[text], text_font_size="9pt", text_color="#555555")
+        f.text(x=[1.2, 0.03, 0.012], y=[h2 - 3, h2 - 9, 2], text=["mode 1", "mode 2", "mode 3"], text_font_size="9pt",
+               text_color="#555555")  # fmt: skip
         f.multi_line("xs", "ys", source=self.curves, line_color="colour", line_dash="dash", line_width=1.5)
         f.scatter("A", "z", source=self.points, marker="marker", size=6, line_color="colour", fill_color="fill")
         return f

@@ -4,7 +4,9 @@
 browser's protocol; the frames are counted, not rendered), made and measured by ``tests/test_load.py``'s
 `measure`: each session opens the app with its URL arguments and presses Play; meanwhile a separate process
 times HTTP requests every 0.25 s and the server's memory is sampled; then the sessions close and a probe in
-the server counts what is left (run threads, explorers, periodic callbacks, sessions). 24 different fibers
+the server counts what is left (run threads, explorers, periodic callbacks, sessions). The server is looked into
+only at the end of the load unless ``--probes`` asks for more: a look is a session of its own and a search of the
+server's objects, which costs it seconds. 24 different fibers
 (N = 5–30, fts, some side by side) and 6 that repeat one of them (computed once, watched twice).
 
     .venv/bin/python benchmarks/app_classroom.py             # 30 viewers, 60 s
@@ -45,17 +47,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--viewers", type=int, default=30)
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--probes", type=int, default=0, help="looks into the server during the load (each costs it)")
     args = ap.parse_args(argv)
     viewers = fibers(args.viewers)
     with tempfile.TemporaryDirectory() as tmp:
-        rec = measure(Path(tmp), viewers, args.seconds)
+        rec = measure(Path(tmp), viewers, args.seconds, probes=args.probes)
     t_end, last = rec["changes"][-1]
     t_mid, mid = next((t, c) for t, c in reversed(rec["changes"]) if t < args.seconds / 2)
-    fps = [(b - a) / (t_end - t_mid) for a, b in zip(mid, last, strict=True)]  # the second half of the load
-    (t_a, first), end = rec["probes"][0], rec["probe_end"]
-    drawn = {tuple(e[:5]): e[5] for e in first["explorer_state"]}
-    t_b = rec["rss"][-1][0]
-    server_fps = sorted((e[5] - drawn[tuple(e[:5])]) / (t_b - t_a) for e in end["explorer_state"])
+    fps = sorted((b - a) / (t_end - t_mid) for a, b in zip(mid, last, strict=True))  # the second half of the load
+    end = rec["probe_end"]
     lat = np.sort([x for x in rec["latency"] if np.isfinite(x)])
     rss = [r / 2**20 for t, r in rec["rss"] if t >= args.seconds / 3]
     after = rec["after"][-1][1]
@@ -63,17 +63,15 @@ def main(argv=None) -> int:
     opened = rec["open_s"]
     print(f"{len(viewers)} viewers, {len(keys)} distinct runs, {args.seconds:.0f} s of play, opened in {opened:.1f} s")
     print(
-        f"frames/s per viewer drawn by the server (its counters, from {t_a:.0f} s to the end): min"
-        f" {server_fps[0]:.1f}, median {np.median(server_fps):.1f}, max {server_fps[-1]:.1f}"
+        f"frames/s per viewer received by the clients, second half: min {fps[0]:.1f}, median {np.median(fps):.1f},"
+        f" max {fps[-1]:.1f} ({args.probes} probes during the load)"
     )
-    print(f"frames/s per viewer received by the clients, second half: min {min(fps):.1f}, median {np.median(fps):.1f}")
     print(
         f"HTTP GET / every 0.25 s: {len(lat)} requests, {len(rec['latency']) - len(lat)} failed, median"
         f" {1e3 * np.median(lat):.0f} ms, p99 {1e3 * np.percentile(lat, 99):.0f} ms, max {1e3 * lat[-1]:.0f} ms"
     )
     print(f"server RSS over the last two thirds: {rss[0]:.0f} → {rss[-1]:.0f} MiB (peak {max(rss):.0f})")
-    mid_probe = rec["probes"][0][1]
-    print(f"run threads while playing: {len(mid_probe['threads'])} (one per distinct run)")
+    print(f"run threads at the end of the load: {len(end['threads'])} (one per distinct run)")
     print(
         f"after closing ({rec['after'][-1][0]:.0f} s): threads {after['threads']}, explorers {after['explorers']},"
         f" active {after['active']}, callbacks {after['callbacks']}, sessions {len(after['sessions'])};"

@@ -327,9 +327,10 @@ def close_and_watch(rec: dict, server: Server, clients: Clients) -> None:
     rec["after"] = after
 
 
-def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
-    """Serve, open a session per fiber (URL arguments), play for ``seconds`` while measuring, close them; the record
-    (also used by benchmarks/app_classroom.py)."""
+def measure(tmp: Path, fibers: list[dict], seconds: float, probes: int = 3) -> dict:
+    """Serve, open a session per fiber (URL arguments), play for ``seconds`` while measuring (``probes`` looks into
+    the server at quarters of the load, each a session of its own), close them; the record (also used by
+    benchmarks/app_classroom.py)."""
     import panel.models  # noqa: F401  (registers Panel's Bokeh models for the client side)
 
     LOAD_S = seconds
@@ -355,7 +356,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
         while (elapsed := time.monotonic() - t0) < LOAD_S:
             rec["rss"].append((elapsed, server.ps.memory_info().rss))
             rec["changes"].append((elapsed, list(clients.changes)))
-            if len(rec["probes"]) < 3 and elapsed > LOAD_S * (len(rec["probes"]) + 1) / 4:
+            if len(rec["probes"]) < probes and elapsed > LOAD_S * (len(rec["probes"]) + 1) / 4:
                 p0 = time.monotonic()
                 rec["probes"].append((elapsed, server.probe()))
                 rec.setdefault("probe_windows", []).append((p0, time.monotonic()))
@@ -363,7 +364,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float) -> dict:
         rec["probe_end"] = server.probe()  # the server's side of the last frames, before anything closes
         # full collections that Panel ran after a probe's session ended (it collects 5 s after a session is
         # destroyed, and the probe's is 2-3 s after its close): the test's own; the others are the app's
-        windows = rec["probe_windows"]
+        windows = rec.get("probe_windows", [])
         gcs = [(a, a + s) for a, s in rec["probe_end"]["full_gc"] if a + s > t0]
         rec["full_gc"] = [(a, b) for a, b in gcs if any(w1 < a < w1 + 12.0 for _, w1 in windows)]
         rec["full_gc_app"] = [(a, b) for a, b in gcs if (a, b) not in rec["full_gc"]]
