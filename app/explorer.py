@@ -162,6 +162,8 @@ class Explorer(pn.viewable.Viewer):
         self._scrubbed = False
         self._readout_due = True  # the readout follows the first frame that moves, then every 6th
         with pn.io.hold():
+            if self.side_by_side and self.figures.add_twin() and self._view is not None:
+                self._twin.objects = layout.fiber_views(self.figures, 1)
             self.figures.set_model(self.N, self.A, self.walls, self.side_by_side, self.hydrodynamics)
             for slot, run in enumerate(runs):
                 self.figures.clear(slot)

@@ -118,6 +118,13 @@ def page_heartbeat(doc) -> Div:
     return beat
 
 
+def fiber_views(figures, slot: int) -> list:
+    """The shape and channel views of ``slot`` as panes (none while the twin's are not made)."""
+    if slot >= len(figures.shape):
+        return []
+    return [pn.pane.Bokeh(fig, margin=2) for fig in (figures.shape[slot], figures.channel[slot])]
+
+
 def plots_view(ex, info: pn.Column) -> tuple[pn.FlexBox, pn.Row]:
     """The plots of explorer ``ex`` around its ``info`` column (alerts, explanation, readout), and the twin's row.
 
@@ -125,7 +132,7 @@ def plots_view(ex, info: pn.Column) -> tuple[pn.FlexBox, pn.Row]:
     """
     f = ex.figures
     bokeh = partial(pn.pane.Bokeh, margin=2)
-    fibers = [pn.Row(bokeh(f.shape[s]), bokeh(f.channel[s])) for s in range(2)]
+    fibers = [pn.Row(*fiber_views(f, s)) for s in range(2)]
     planes = ex.planes
     note = pn.pane.Markdown(
         "Γ diagram: modes 1, 2, 3 (blue, green, orange) between the lines `z = h/2 − Γ·A` with "

@@ -17,6 +17,7 @@ from bokeh.models import (
     BasicTickFormatter,
     ColumnDataSource,
     GlyphRenderer,
+    Grid,
     LinearAxis,
     Range1d,
     Span,
@@ -41,9 +42,22 @@ TRACE_LENGTH = 4000
 TOOLS = dict(tools="save,pan,wheel_zoom,reset", toolbar_location="above", output_backend="canvas")
 
 
-def _fig(title: str, width: int, height: int, **kw) -> figure:
-    """A figure whose plotting area is ``width`` × ``height`` pixels."""
-    return figure(title=title, frame_width=width, frame_height=height, sizing_mode=None, **TOOLS, **kw)
+def _fig(title: str, width: int, height: int, tools: bool = True, **kw) -> figure:
+    """A figure whose plotting area is ``width`` × ``height`` pixels; ``tools``: pan, zoom, save (a picture whose
+    ranges the explorer sets needs none)."""
+    opts = TOOLS if tools else dict(tools="", toolbar_location=None, output_backend="canvas")
+    return figure(title=title, frame_width=width, frame_height=height, sizing_mode=None, **opts, **kw)
+
+
+def flow_profile(h: float) -> tuple[list, list]:
+    """The channel view's Poiseuille profile and its arrows, as the polylines (xs, ys) of one multi-line."""
+    x0, scale = -0.5 * h, 0.4 * h
+    zp = np.linspace(0, h, 60)
+    xs, ys = [x0 + scale * 4 * zp * (h - zp) / h**2], [zp]
+    for z in np.linspace(0, h, 11)[1:-1]:
+        xs.append(np.array([x0, x0 + scale * 4 * z * (h - z) / h**2]))
+        ys.append(np.array([z, z]))
+    return xs, ys
 
 
 def _walls(fig: figure, h: float) -> list:
@@ -57,13 +71,13 @@ def _walls(fig: figure, h: float) -> list:
     return [bands, *lines]
 
 
-def lean(figures: list[figure]) -> None:
+def lean(figures: list[figure], shared: tuple | None = None) -> tuple:
     """The same pictures with fewer Bokeh models (each frame's message costs Bokeh time in proportion to the
     page's models): the glyphs of selected and muted points left to BokehJS ("auto": nothing here selects or
     mutes), and one filter, selection policy, label policy, ticker and tick formatter (they hold no state) shared by
-    all."""
-    every, union, labels = AllIndices(), UnionRenderers(), AllLabels()
-    ticker, formatter = BasicTicker(), BasicTickFormatter()
+    all: ``shared`` (those of an earlier call) or new ones. Returns them."""
+    shared = shared or (AllIndices(), UnionRenderers(), AllLabels(), BasicTicker(), BasicTickFormatter())
+    every, union, labels, ticker, formatter = shared
     for f in figures:
         for r in f.renderers:
             if isinstance(r, GlyphRenderer):
@@ -77,6 +91,7 @@ def lean(figures: list[figure]) -> None:
         for grid in f.grid:
             if isinstance(grid.ticker, BasicTicker):
                 grid.ticker = ticker
+    return shared
 
 
 def known_planes(N: int, A: float, walls: bool, side_by_side: bool, level: str, planes: tables.Planes) -> dict:
@@ -143,7 +158,8 @@ def jeffery_line(N: int, h: float) -> dict:
 
 
 class Figures:
-    """Every plot of one explorer and the sources that feed them (two fibers: slot 0 and its twin, slot 1)."""
+    """Every plot of one explorer and the sources that feed them (two fibers: slot 0 and its twin, slot 1, whose
+    views are made when it is first shown)."""
 
     def __init__(self, h: float, planes: tables.Planes):
         self.h, self.planes = h, planes
@@ -158,21 +174,6 @@ class Figures:
         self.jeffery = src({"x": [], "y": []})
         self.windows = [(Range1d(-6, 6), Range1d(4, 16)) for _ in range(2)]
         self.shape, self.channel, self.wall_marks = [], [], []
-        for s, colour in enumerate(SLOT_COLOURS):
-            xr, zr = self.windows[s]
-            title = "fiber shape (to scale)" if s == 0 else "its twin, other system"
-            f = _fig(title, 240, 240, x_range=xr, y_range=zr, x_axis_label="x − x̄", y_axis_label="z")
-            f.circle("x", "z", radius=0.5, source=self.beads[s], color=colour, alpha=0.75, line_color="black")
-            g = _fig("in the channel", 190, 240, x_range=Range1d(-0.55 * h, 0.55 * h), y_range=Range1d(-2, h + 2))
-            g.line("x", "z", source=self.beads[s], color=colour, line_width=4)
-            zp = np.linspace(0, h, 60)
-            x0, scale = -0.5 * h, 0.4 * h
-            g.line(x0 + scale * 4 * zp * (h - zp) / h**2, zp, line_color="#aaaaaa", level="underlay")
-            zs = np.linspace(0, h, 11)[1:-1]
-            g.segment(np.full_like(zs, x0), zs, x0 + scale * 4 * zs * (h - zs) / h**2, zs, line_color="#aaaaaa")
-            self.shape.append(f)
-            self.channel.append(g)
-            self.wall_marks.append(_walls(f, h) + _walls(g, h))
         self.zm = _fig("z_m(t) · dots: flips z_f · lines: known z_c", 430, 190, x_axis_label="t", y_axis_label="z_m")
         self.zm.hspan("z", source=self.zc, line_color="colour", line_dash="dash", line_width=1.5)
         self.kappa = _fig("curvature κ(t)", 430, 150, x_axis_label="t", y_axis_label="κ")
@@ -181,14 +182,44 @@ class Figures:
         self.tau.legend.location = "top_right"
         self.tau.legend.background_fill_alpha = 0.6
         self.phase = self._phase()
-        for s, colour in enumerate(SLOT_COLOURS):
-            self.zm.line("t", "z_m", source=self.trace[s], color=colour)
-            self.zm.scatter("t", "z_f", source=self.flips[s], color=colour, size=6, line_color="black")
-            self.kappa.line("t", "kappa", source=self.trace[s], color=colour)
-            self.tau.scatter("z_tau", "inv_tau", source=self.flips[s], color=colour, size=6, line_color="black")
-            self.phase.scatter("A", "z_f", source=self.flips[s], color=colour, size=4, alpha=0.8)
-            self.phase.scatter("A", "z", source=self.star[s], color=colour, size=16, marker="star", line_color="black")
-        lean([*self.shape, *self.channel, self.zm, self.kappa, self.tau, self.phase])
+        self._shared = lean([self.zm, self.kappa, self.tau, self.phase])
+        self._add_slot()
+
+    @property
+    def has_twin(self) -> bool:
+        """Whether the twin's (slot 1) views and traces exist: made the first time it is shown (`add_twin`)."""
+        return len(self.shape) == 2
+
+    def add_twin(self) -> bool:
+        """Make the twin's views and traces, once (a page that never shows it does not carry their models);
+        return whether they are new."""
+        if self.has_twin:
+            return False
+        self._add_slot()
+        return True
+
+    def _add_slot(self) -> None:
+        """The next slot's fiber views (shape, channel) and its lines and dots in the shared plots."""
+        s, h = len(self.shape), self.h
+        colour = SLOT_COLOURS[s]
+        xr, zr = self.windows[s]
+        title = "fiber shape (to scale)" if s == 0 else "its twin, other system"
+        f = _fig(title, 240, 240, False, x_range=xr, y_range=zr, x_axis_label="x − x̄", y_axis_label="z")
+        f.circle("x", "z", radius=0.5, source=self.beads[s], color=colour, alpha=0.75, line_color="black")
+        g = _fig("in the channel", 190, 240, False, x_range=Range1d(-0.55 * h, 0.55 * h), y_range=Range1d(-2, h + 2))
+        g.line("x", "z", source=self.beads[s], color=colour, line_width=4)
+        g.multi_line(*flow_profile(h), line_color="#aaaaaa", level="underlay")
+        g.center = [m for m in g.center if not isinstance(m, Grid)]  # the walls and the profile are its grid
+        self.shape.append(f)
+        self.channel.append(g)
+        self.wall_marks.append(_walls(f, h) + _walls(g, h))
+        self.zm.line("t", "z_m", source=self.trace[s], color=colour)
+        self.zm.scatter("t", "z_f", source=self.flips[s], color=colour, size=6, line_color="black")
+        self.kappa.line("t", "kappa", source=self.trace[s], color=colour)
+        self.tau.scatter("z_tau", "inv_tau", source=self.flips[s], color=colour, size=6, line_color="black")
+        self.phase.scatter("A", "z_f", source=self.flips[s], color=colour, size=4, alpha=0.8)
+        self.phase.scatter("A", "z", source=self.star[s], color=colour, size=16, marker="star", line_color="black")
+        lean([f, g, self.zm, self.kappa, self.tau, self.phase], self._shared)
 
     def _phase(self) -> figure:
         """The Γ diagram's background: mode regions and boundaries, the paper's points, the shipped curves."""
@@ -198,8 +229,9 @@ class Figures:
         a = np.geomspace(0.01, 5.0, 120)
         c0 = np.clip(h2 - self.planes.gamma0 * a, 0, h2)
         c1 = np.clip(h2 - self.planes.gamma1 * a, 0, h2)
-        for (lo, hi), colour in zip([(c0, np.full_like(a, h2)), (c1, c0), (0 * a, c1)], MODE_COLOURS, strict=True):
-            f.varea(x=a, y1=lo, y2=hi, fill_color=colour, fill_alpha=0.9, level="underlay")
+        bands = [(c0, np.full_like(a, h2)), (c1, c0), (0 * a, c1)]  # the three modes' regions, one polygon each
+        f.patches([np.r_[a, a[::-1]] for _ in bands], [np.r_[lo, hi[::-1]] for lo, hi in bands],
+                  fill_color=list(MODE_COLOURS), fill_alpha=0.9, line_alpha=0, level="underlay")  # fmt: skip
         f.multi_line([a, a], [c0, c1], line_color="grey", line_dash=["dashed", "dotted"])  # the Γ0 and Γ1 lines
         pts = paper_points_n10()
         pa, pz = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
@@ -214,7 +246,7 @@ class Figures:
 
     def set_model(self, N: int, A: float, walls: bool, side_by_side: bool, level: str) -> None:
         """Redraw what depends on the model: walls, known planes, shipped curves, Jeffery's line."""
-        for s in range(2):
+        for s in range(len(self.wall_marks)):
             w = walls ^ bool(s)
             for m, on in zip(self.wall_marks[s], (w, not w, not w) * 2, strict=True):
                 if m.visible != on:

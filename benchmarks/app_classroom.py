@@ -6,8 +6,9 @@ browser's protocol; the frames are counted, not rendered), made and measured by 
 times HTTP requests every 0.25 s and the server's memory is sampled; then the sessions close and a probe in
 the server counts what is left (run threads, explorers, periodic callbacks, sessions). The server is looked into
 only at the end of the load unless ``--probes`` asks for more: a look is a session of its own and a search of the
-server's objects, which costs it seconds. 24 different fibers
-(N = 5–30, fts, some side by side) and 6 that repeat one of them (computed once, watched twice).
+server's objects, which costs it seconds. 24 different fibers (N = 5–30, fts, some side by side) and 6 that
+repeat one of them (computed once, watched twice). Besides the frames it reports where the two cores went: the
+server's event loop (and how long it waited for a core), its run threads, the clients' process.
 
     .venv/bin/python benchmarks/app_classroom.py             # 30 viewers, 60 s
     .venv/bin/python benchmarks/app_classroom.py --viewers 8 --seconds 30
@@ -69,6 +70,18 @@ def main(argv=None) -> int:
     print(
         f"HTTP GET / every 0.25 s: {len(lat)} requests, {len(rec['latency']) - len(lat)} failed, median"
         f" {1e3 * np.median(lat):.0f} ms, p99 {1e3 * np.percentile(lat, 99):.0f} ms, max {1e3 * lat[-1]:.0f} ms"
+    )
+    # the CPU split over the second half (sampled with the frame counts, at the same times)
+    (ta, c0), (tb, c1) = next(c for c in rec["cpu"] if c[0] >= t_mid), rec["cpu"][-1]
+    counts = dict(rec["changes"])
+    use = {k: (c1[k] - c0[k]) / (tb - ta) for k in c1 if k in c0}
+    frames = sum(counts[tb]) - sum(counts[ta])
+    span = tb - ta
+    waited = f", waiting for a core {use['main_waited']:.2f}" if "main_waited" in use else ""
+    print(
+        f"CPU in cores, second half: the server's event loop {use['main']:.2f}{waited}; its run threads"
+        f" {use['others']:.2f}; the clients {use['clients']:.2f}. Event loop per frame sent:"
+        f" {1e3 * use['main'] * span / max(frames, 1):.2f} ms"
     )
     print(f"server RSS over the last two thirds: {rss[0]:.0f} → {rss[-1]:.0f} MiB (peak {max(rss):.0f})")
     print(f"run threads at the end of the load: {len(end['threads'])} (one per distinct run)")

@@ -237,6 +237,9 @@ class Clients:
             [sys.executable, str(ROOT / "tests" / "load_clients.py"), url],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1,
         )  # fmt: skip
+        import psutil
+
+        self.ps = psutil.Process(self.proc.pid)
         self.proc.stdin.write(json.dumps(fibers) + "\n")
         self.proc.stdin.flush()
         self.changes, self.connected, self.closed = [0] * len(fibers), [False] * len(fibers), None
@@ -327,6 +330,22 @@ def close_and_watch(rec: dict, server: Server, clients: Clients) -> None:
     rec["after"] = after
 
 
+def cpu_split(server: Server, clients: Clients) -> dict:
+    """CPU seconds so far: the server's event loop (its main thread), its other threads (the runs), the clients'
+    process; and, where Linux tells, the seconds the event loop waited for a core while it could run."""
+    main = server.proc.pid
+    threads = {t.id: t.user_time + t.system_time for t in server.ps.threads()}
+    c = clients.ps.cpu_times()
+    out = {"main": threads.get(main, 0.0), "others": sum(v for k, v in threads.items() if k != main),
+           "clients": c.user + c.system}  # fmt: skip
+    try:
+        with open(f"/proc/{main}/task/{main}/schedstat") as f:
+            out["main_waited"] = int(f.read().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        pass
+    return out
+
+
 def measure(tmp: Path, fibers: list[dict], seconds: float, probes: int = 3) -> dict:
     """Serve, open a session per fiber (URL arguments), play for ``seconds`` while measuring (``probes`` looks into
     the server at quarters of the load, each a session of its own), close them; the record (also used by
@@ -335,7 +354,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float, probes: int = 3) -> d
 
     LOAD_S = seconds
     levels = sorted({f.get("hydrodynamics", "fts") for f in fibers})
-    rec: dict = {"latency": [], "rss": [], "changes": [], "probes": [], "warm_s": warm_levels(levels)}
+    rec: dict = {"latency": [], "rss": [], "cpu": [], "changes": [], "probes": [], "warm_s": warm_levels(levels)}
     server = Server(tmp)
     rec["log_tail"] = lambda: (server.tmp / "server.log").read_text(errors="replace")[-4000:]
     clients: Clients | None = None
@@ -355,6 +374,7 @@ def measure(tmp: Path, fibers: list[dict], seconds: float, probes: int = 3) -> d
         t0 = rec["t0"] = time.monotonic()
         while (elapsed := time.monotonic() - t0) < LOAD_S:
             rec["rss"].append((elapsed, server.ps.memory_info().rss))
+            rec["cpu"].append((elapsed, cpu_split(server, clients)))
             rec["changes"].append((elapsed, list(clients.changes)))
             if len(rec["probes"]) < probes and elapsed > LOAD_S * (len(rec["probes"]) + 1) / 4:
                 p0 = time.monotonic()
