@@ -485,16 +485,22 @@ def test_without_its_replay_a_preset_runs_live_and_says_so(explorer, monkeypatch
 
 
 def test_side_by_side_runs_both_systems(explorer):
-    rendered(explorer)
+    doc = rendered(explorer)
     assert not explorer._twin.visible
+    alone = len(doc.models)  # the twin's views are not made until it is shown
+    assert not explorer.figures.has_twin and doc.get_model_by_id(explorer.figures.beads[1].id) is None
     explorer.side_by_side = True
     assert explorer._twin.visible and explorer._twin_download.visible
     assert [r.walls for r in explorer.runs] == [True, False]
     assert beads_drawn(explorer, 1) == 10
+    assert len(doc.models) > alone + 30 and doc.get_model_by_id(explorer.figures.beads[1].id) is not None
     assert play_until(explorer, lambda: min(explorer._shown) > 100)
     assert "no walls" in explorer._readout.object
     explorer.side_by_side = False
     assert len(explorer.runs) == 1 and not explorer._twin.visible
+    lines = len(explorer.figures.zm.renderers)
+    explorer.side_by_side = True  # shown again: the same views, made once
+    assert len(explorer.figures.zm.renderers) == lines and len(explorer._twin.objects) == 2
 
 
 def test_identical_runs_are_computed_once_and_shared():
