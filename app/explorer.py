@@ -42,8 +42,6 @@ MODEL_KEYS = ("N", "A", "z0", "walls", "hydrodynamics", "tilt", "side_by_side")
 _H = fs.FiberModel.param["h"].default
 #: the parameters carried in the served app's URL
 URL_PARAMETERS = ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "side_by_side", "speed")
-#: how long the page may take to echo a value the server gave the time slider (s): such a value is not a seek
-ECHO_S = 2.0
 #: frame period while playing (ms)
 FRAME_MS = 40
 #: how far ahead of the shown time a run is computed while playing (s of play)
@@ -88,7 +86,6 @@ class Explorer(pn.viewable.Viewer):
         self._scrubbed = False  # the time slider moved the shown time back: Play goes on from the end
         self._time_slider = None
         self._syncing_slider = False
-        self._slider_set: deque = deque(maxlen=64)  # (when, value) playback gave the time slider (`_on_slider`)
         self._readout_due = True
         self._shown = [0.0, 0.0]  # simulated time shown, per slot
         self._traced = [0.0, 0.0]  # simulated time streamed to the traces, per slot
@@ -279,7 +276,6 @@ class Explorer(pn.viewable.Viewer):
         if slider.end == end and slider.value == value:
             return
         self._syncing_slider = True
-        self._slider_set.append((time.perf_counter(), value))
         try:
             if end < slider.end:
                 slider.param.update(value=value, end=end)
@@ -289,14 +285,8 @@ class Explorer(pn.viewable.Viewer):
             self._syncing_slider = False
 
     def _on_slider(self, event) -> None:
-        """The page moved the time slider (its ``value`` while dragged or tapped, ``value_throttled`` when let go):
-        seek there, unless it is where the fibers are shown or the page's echo of a value playback gave it (which
-        the page sends back rounded to its step; a drag's last value can be one that playback set meanwhile)."""
-        lately = time.perf_counter() - ECHO_S
-        echoes = [v for t, v in self._slider_set if t > lately]
-        if self._syncing_slider or any(abs(event.new - v) <= self._time_slider.step for v in (self.time, *echoes)):
-            return
-        self.seek(event.new)
+        if not self._syncing_slider:
+            self.seek(event.new)
 
     def stop(self) -> None:
         """Pause."""
@@ -462,7 +452,7 @@ class Explorer(pn.viewable.Viewer):
         """The whole explorer, controls beside the plots: served by app/app.py, displayed in Jupyter."""
         if self._view is None:
             controls, self._download, self._twin_download, self._time_slider = layout.control_column(self, MODEL_KEYS)
-            self._time_slider.param.watch(self._on_slider, ["value", "value_throttled"])
+            self._time_slider.param.watch(self._on_slider, "value_throttled")
             self._sync_slider()
             info = pn.Column(self._url_alert, self._alert, self._explain, self._readout, min_width=360, max_width=520)
             main, self._twin = layout.plots_view(self, info)

@@ -380,13 +380,10 @@ def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     assert play_until(explorer, lambda: explorer.time > 8000.0, timeout=10)
     slider = explorer._time_slider
     explorer.stop()
-    shown = explorer.time
-    slider.value = round(explorer._slider_set[-3][1])  # the page's echo of a value playback set, rounded: no seek
-    assert explorer.time == shown
+    slider.value = 500.0  # a value alone (the page's echo of one set by playback) does not seek
+    assert explorer.time > 8000.0
     explorer.stop()
     assert slider.end == REPLAY_T_END and slider.value == pytest.approx(explorer.time)
-    slider.value = 500.0  # a tap (or a drag) anywhere else seeks at once
-    assert explorer.time == 500.0 and not explorer.playing
     release(slider, 1000.0)  # what a drag in the browser ends with
     ds = load_replay(MODE2, True)
     assert explorer.time == 1000.0 and not explorer.playing
@@ -405,22 +402,6 @@ def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     with pytest.raises(ValueError, match="NaN"):
         explorer.seek(float("nan"))
     assert explorer._runs[0].sim.n_steps == 0
-
-
-def test_a_tap_on_the_time_slider_wins_over_playback_moving_it(explorer):
-    """A tap while playing: the page sends the tapped value at once; playback had moved the slider meanwhile, so
-    the page's release carries playback's value. The view stays at the tap, paused."""
-    rendered(explorer)
-    explorer.preset = MODE2
-    assert play_until(explorer, lambda: explorer.time > 12000.0, timeout=20)  # > ECHO_S of play: 0 is no echo
-    slider = explorer._time_slider
-    before_tap = explorer._slider_set[-1][1]  # what playback last gave the slider (on its way to the page)
-    slider.value = 0.0  # the tap
-    assert explorer.time == 0.0 and not explorer.playing
-    with param.edit_constant(slider):
-        slider.value_throttled = before_tap  # the release, after playback's value reached the page
-    assert explorer.time == 0.0 and not explorer.playing
-    assert slider.value == 0.0
 
 
 def test_the_time_slider_goes_back_through_a_live_run(explorer):
