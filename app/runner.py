@@ -360,7 +360,7 @@ class Run:
 
         with self._lock:
             t, pos = self.t.copy(), self.pos.copy()
-        ds = to_dataset(self.sim, t, pos, error=self.error)
+        ds = to_dataset(self.sim, t, pos, error=self.error)  # (it reads the flips once: the thread may add one)
         ds.attrs["app_note"] = f"recorded by the fibersim app: at most {HISTORY_LENGTH} samples, older ones thinned"
         return ds
 

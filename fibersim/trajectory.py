@@ -48,14 +48,15 @@ def _flip_shapes(flips: list, n: int) -> np.ndarray:
 def to_dataset(sim, times: np.ndarray, positions: np.ndarray, error: Exception | None = None) -> xr.Dataset:
     """Build the trajectory Dataset of a `Simulation` from sampled times (S,) and positions (S, N, 3)."""
     m = sim.model
-    table = flip_table(sim.flips, m.A, m.h)
+    flips = list(sim.flips)  # read once: a thread running the simulation may be appending to them
+    table = flip_table(flips, m.A, m.h)
     ds = xr.Dataset(
         {
             "positions": (("time", "bead", "xyz"), positions),
             "z_m": (("time",), distance_to_wall(positions, m.h) if len(times) else np.empty(0)),
             "kappa": (("time",), curvature(positions) if len(times) else np.empty(0)),
             **{name: (("flip",), col) for name, col in table.items()},
-            "positions_f": (("flip", "bead", "xyz"), _flip_shapes(sim.flips, m.N)),
+            "positions_f": (("flip", "bead", "xyz"), _flip_shapes(flips, m.N)),
         },
         coords={"time": times, "bead": np.arange(1, m.N + 1), "xyz": ["x", "y", "z"]},
     )

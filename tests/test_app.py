@@ -511,6 +511,31 @@ def test_netcdf_export(explorer):
     assert ds.attrs["N"] == 10 and "app_note" in ds.attrs
 
 
+def test_an_export_while_the_run_adds_a_flip_is_consistent():
+    """The trajectory's flips are read once: a run's thread that adds a flip while a download is built cannot make
+    the flip table and the flip shapes disagree in length."""
+    from fibersim.trajectory import to_dataset
+
+    sim = fs.Simulation(fs.FiberModel(N=10, A=0.2, z0=10.0))
+    t, pos = sim.advance(3000.0, 100.0)
+    assert len(sim.flips) >= 2
+
+    class Running:  # the simulation as an export sees it while its thread goes on: each look, one flip more
+        def __init__(self):
+            self.looks = len(sim.flips) - 2
+
+        def __getattr__(self, name):
+            return getattr(sim, name)
+
+        @property
+        def flips(self):
+            self.looks += 1
+            return sim.flips[: self.looks]
+
+    ds = to_dataset(Running(), t, pos)
+    assert ds.sizes["flip"] == len(ds["positions_f"]) == len(ds["t_f"])
+
+
 def test_history_and_traces_are_bounded():
     run = runner.acquire(fs.FiberModel(N=5))
     deadline = time.time() + 60
