@@ -182,7 +182,7 @@ class Figures:
         self.tau.legend.location = "top_right"
         self.tau.legend.background_fill_alpha = 0.6
         self.phase = self._phase()
-        self._shared = lean([self.zm, self.kappa, self.tau, self.phase])
+        self._shared: tuple | None = None  # the models `lean` shares between the plots, made with the first slot
         self._add_slot()
 
     @property
@@ -219,7 +219,7 @@ class Figures:
         self.tau.scatter("z_tau", "inv_tau", source=self.flips[s], color=colour, size=6, line_color="black")
         self.phase.scatter("A", "z_f", source=self.flips[s], color=colour, size=4, alpha=0.8)
         self.phase.scatter("A", "z", source=self.star[s], color=colour, size=16, marker="star", line_color="black")
-        lean([f, g, self.zm, self.kappa, self.tau, self.phase], self._shared)
+        self._shared = lean([f, g, self.zm, self.kappa, self.tau, self.phase], self._shared)
 
     def _phase(self) -> figure:
         """The Γ diagram's background: mode regions and boundaries, the paper's points, the shipped curves."""

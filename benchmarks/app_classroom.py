@@ -76,12 +76,11 @@ def main(argv=None) -> int:
     counts = dict(rec["changes"])
     use = {k: (c1[k] - c0[k]) / (tb - ta) for k in c1 if k in c0}
     frames = sum(counts[tb]) - sum(counts[ta])
-    span = tb - ta
     waited = f", waiting for a core {use['main_waited']:.2f}" if "main_waited" in use else ""
     print(
         f"CPU in cores, second half: the server's event loop {use['main']:.2f}{waited}; its run threads"
         f" {use['others']:.2f}; the clients {use['clients']:.2f}. Event loop per frame sent:"
-        f" {1e3 * use['main'] * span / max(frames, 1):.2f} ms"
+        f" {1e3 * (c1['main'] - c0['main']) / max(frames, 1):.2f} ms"
     )
     print(f"server RSS over the last two thirds: {rss[0]:.0f} → {rss[-1]:.0f} MiB (peak {max(rss):.0f})")
     print(f"run threads at the end of the load: {len(end['threads'])} (one per distinct run)")
