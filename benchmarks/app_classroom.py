@@ -1,7 +1,7 @@
 """A classroom on one server: 30 viewers of the served app, each playing a fiber (docs/app.md quotes its output).
 
-``panel serve app/app.py`` (one process) and 30 Bokeh client sessions (`bokeh.client`, a websocket each, the
-browser's protocol; the frames are counted, not rendered), made and measured by ``tests/test_load.py``'s
+``panel serve app/app.py`` (one process) and 30 client sessions (tests/load_clients.py: a websocket each, speaking
+Bokeh's protocol as a browser does; the frames are counted, not rendered), made and measured by ``tests/test_load.py``'s
 `measure`: each session opens the app with its URL arguments and presses Play; meanwhile a separate process
 times HTTP requests every 0.25 s and the server's memory is sampled; then the sessions close and a probe in
 the server counts what is left (run threads, explorers, periodic callbacks, sessions). The server is looked into

@@ -4,8 +4,8 @@ For each case (N, level), in one run on the same machine and load:
 
 * ``standalone``: `fibersim.Simulation.advance` alone in this process, in chunks of 0.1 s, for ``seconds``;
 * ``client`` and ``served``: ``panel serve app/app.py`` in a subprocess, one session at a time, first from a
-  Bokeh client (the browser's protocol, no rendering: the server has the CPU), then in headless Chromium
-  (Playwright, rendering on the same cores) at
+  websocket client (Bokeh's protocol, as a browser speaks it; no rendering: the server has the CPU), then in
+  headless Chromium (Playwright, rendering on the same cores) at
   ``?N=…&hydrodynamics=…&speed=20000``: presses Play, reads the readout's ``t = …`` and frame counter
   ``seconds`` apart (after 4 s of play: the view follows the computing once it has measured its rate), and
   the server's CPU time meanwhile;
@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 sys.path.insert(0, str(ROOT / "tests"))
-from load_clients import Client, deep_stacks  # noqa: E402
+from load_clients import Client, Loop  # noqa: E402
 from serving import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, text, wait_text  # noqa: E402
 
 START = {"A": 0.2, "z0": 15.0}
@@ -119,17 +119,15 @@ def served(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
     return out
 
 
-def _readout(doc) -> tuple[int, float]:
-    """Frames drawn and simulated time shown, from the readout in a client's copy of the page."""
+def _readout(c: Client) -> tuple[int, float]:
+    """Frames drawn and simulated time shown, from the latest readout a client received."""
     import html
     import re
 
-    for m in doc.models:
-        page = html.unescape(str(getattr(m, "text", "") or ""))  # Panel's HTML pane sends its text escaped
-        found = re.search(r'fs-time">([^<]*)<.*fs-frames">(\d+)<', page, re.S)
-        if found:
-            return int(found.group(2)), float(found.group(1))
-    raise RuntimeError("no readout on the page")
+    found = re.search(r'fs-time">([^<]*)<.*fs-frames">(\d+)<', html.unescape(c.readout), re.S)  # sent escaped
+    if not found:
+        raise RuntimeError("no readout received")
+    return int(found.group(2)), float(found.group(1))
 
 
 def beating(c: Client, seconds: float) -> None:
@@ -140,30 +138,29 @@ def beating(c: Client, seconds: float) -> None:
 
 
 def client(cases: list[tuple[int, str]], seconds: float) -> list[dict]:
-    """As `served`, with a Bokeh client (`bokeh.client.pull_session`: the browser's protocol) instead of Chromium,
-    so the server has the machine's CPU to itself; the client applies every frame in this process."""
-    import panel.models  # noqa: F401  (Panel's Bokeh models, for the client's copy of the page)
+    """As `served`, with a websocket client speaking Bokeh's protocol (tests/load_clients.py) instead of
+    Chromium, so the server has the machine's CPU to itself; the client reads each frame without drawing it."""
     import psutil
 
     port = free_port()
     proc = start_server(port)
     server = psutil.Process(proc.pid)
     out = []
-    deep_stacks()
+    loop = Loop()
     try:
         for N, level in cases:
             args = {"N": str(N), "hydrodynamics": level, "speed": "20000", **{k: str(v) for k, v in START.items()}}
-            c = Client(f"http://127.0.0.1:{port}/app", args, apply=True)  # applies every frame, in this process
+            c = Client(loop, f"http://127.0.0.1:{port}/app", args)
             c.click("play")
 
             beating(c, 4.0)
-            (f0, t0), c0, w0 = _readout(c.session.document), _cpu([server]), time.time()
+            (f0, t0), c0, w0 = _readout(c), _cpu([server]), time.time()
             beating(c, seconds)
-            (f1, t1), c1, w1 = _readout(c.session.document), _cpu([server]), time.time()
+            (f1, t1), c1, w1 = _readout(c), _cpu([server]), time.time()
             out.append({"N": N, "level": level, "fps": (f1 - f0) / (w1 - w0), "speed": (t1 - t0) / (w1 - w0),
                         "server_cores": (c1 - c0) / (w1 - w0)})  # fmt: skip
             c.close()
-            c.thread.join(timeout=30)
+            c.wait_closed(30)
     finally:
         stop_server(proc)
     return out
@@ -181,7 +178,7 @@ def main(argv=None) -> int:
     for r in client(cases, args.seconds):
         a = alone[(r["N"], r["level"])]
         print(
-            f"N = {r['N']:2d} {r['level']:4s}: served to a Bokeh client {r['speed']:7.0f} t0/s at {r['fps']:4.1f}"
+            f"N = {r['N']:2d} {r['level']:4s}: served to a websocket client {r['speed']:7.0f} t0/s at {r['fps']:4.1f}"
             f" frames/s (server {r['server_cores']:.2f} cores); standalone {a:7.0f} t0/s; ratio {r['speed'] / a:.2f}"
         )
     for r in served(cases, args.seconds):

@@ -4,8 +4,8 @@
 probe app written by this test, served by the same process, that reports from inside the server:
 the simulation threads (``fibersim-*``), the explorers and whether they are active, the running
 periodic callbacks, and for each live Bokeh session its connections and its pending (lock-waiting)
-callbacks. Eight Bokeh client sessions (``bokeh.client.pull_session``, a real websocket each, the
-same protocol a browser speaks; tests/load_clients.py, in a process of their own) open the app with
+callbacks. Eight client sessions (a real websocket each, speaking Bokeh's protocol
+as a browser does; tests/load_clients.py, in a process of their own) open the app with
 different fibers and press Play (a ``ButtonClick`` event on the Play button, as BokehJS sends it).
 During the load another process times HTTP requests to the server, and the server's RSS is sampled.
 Then the sessions close, their process ends, and the probe must see nothing left running.
@@ -230,7 +230,7 @@ class Server:
 
 
 class Clients:
-    """The sessions' Bokeh clients, run by tests/load_clients.py in a process of its own; their latest counts."""
+    """The sessions' clients, run by tests/load_clients.py in a process of its own; their latest counts."""
 
     def __init__(self, url: str, fibers: list[dict]):
         self.proc = subprocess.Popen(
