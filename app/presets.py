@@ -11,10 +11,10 @@ the file's last state; without its file a preset runs live and says so.
 from __future__ import annotations
 
 import functools
-import math
 from pathlib import Path
 
 import fibersim as fs
+from fibersim.trajectory import check_model
 
 CUSTOM = "custom"
 #: the presets' replay files
@@ -129,16 +129,12 @@ def load_replay(name: str, walls: bool):
             f"the replay {path.name} of preset {name!r} is missing (`python scripts/app_presets.py`)"
         )
     ds = fs.load(path)
-    model = preset_model(name, walls).describe()
-    for key in ("N", "A", "z0", "tilt", "walls", "hydrodynamics", "h", "k", "l0"):
-        saved, wanted = ds.attrs.get(key), model[key]
-        saved = saved.item() if hasattr(saved, "item") else saved  # a NumPy scalar as a plain number
-        same = saved == wanted if isinstance(wanted, str) else saved is not None and math.isclose(saved, wanted)
-        if not same:
-            raise ValueError(
-                f"the replay {path.name} of preset {name!r} holds {key} = {saved!r}, the preset {wanted!r}: "
-                "make it again with `python scripts/app_presets.py`"
-            )
+    try:
+        check_model(ds, preset_model(name, walls))
+    except ValueError as exc:
+        raise ValueError(
+            f"the replay {path.name} of preset {name!r}: {exc}; make it again with `python scripts/app_presets.py`"
+        ) from None
     if ds.sizes.get("time", 0) < 2 or float(ds["time"][0]) != 0.0:
         raise ValueError(f"the replay {path.name} of preset {name!r} does not start at t = 0 with two samples or more")
     return ds

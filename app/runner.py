@@ -26,6 +26,7 @@ import fibersim as fs
 from fibersim import levels as registry
 from fibersim.observables import curvature, distance_to_wall
 from fibersim.observers import Sampler
+from fibersim.trajectory import resume
 
 #: trajectory samples kept (thinned by half when full): the views' replay and the NetCDF export
 HISTORY_LENGTH = 8000
@@ -191,43 +192,19 @@ class Run:
         """The run of ``model`` whose history is the saved trajectory ``ds`` (fibersim's Dataset, `fibersim.load`),
         continued from its last sample: nothing is computed until a watcher wants more than ``ds`` holds.
 
-        Its flips are the file's flip table, its end the file's (a wall contact or a fault stops it there too).
-        Raises ValueError when ``ds`` is not a trajectory of ``model`` or its samples cannot be continued.
+        Its flips, its end and its error are the file's (`fibersim.trajectory.resume`, which raises ValueError when
+        ``ds`` is not a trajectory of ``model`` or its samples cannot be continued); so does a file too long to keep.
         """
         run = cls(model)
-        attrs = ds.attrs
-        for key, wanted in model.describe().items():
-            saved = attrs.get(key)
-            saved = saved.item() if isinstance(saved, np.generic) else saved  # as written: 0.2, not np.float64(0.2)
-            if isinstance(wanted, str):
-                same = saved == wanted
-            else:
-                same = saved is not None and math.isclose(float(saved), float(wanted), rel_tol=1e-12, abs_tol=1e-12)
-            if not same:
-                raise ValueError(f"the trajectory holds {key} = {saved!r}, the model {wanted!r}: not a run of it")
+        run.sim, run.error = resume(ds, model)
         t = np.asarray(ds["time"], dtype=float)
         pos = np.asarray(ds["positions"], dtype=float)
-        if t.ndim != 1 or len(t) < 1 or pos.shape != (len(t), model.N, 3):
-            raise ValueError(f"the trajectory's positions have shape {pos.shape}, not (samples, {model.N}, 3)")
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(pos)) and np.all(np.diff(t) > 0)):
-            raise ValueError("the trajectory's times must be finite and increasing, its positions finite")
         if len(t) > HISTORY_LENGTH:
             raise ValueError(f"the trajectory holds {len(t)} samples, more than the {HISTORY_LENGTH} a run keeps")
-        sim = fs.Simulation(model, positions=pos[-1], time=float(t[-1]))  # raises for an impossible last state
-        if ds.sizes.get("flip", 0):
-            table = [np.asarray(ds[k], dtype=float) for k in ("t_f", "z_f", "alpha_f", "kappa_f", "positions_f")]
-            for t_f, z_f, alpha, kappa, shape in zip(*table, strict=True):
-                sim.flips.append(fs.Flip(float(t_f), float(z_f), float(alpha), float(kappa), shape))
-        if attrs.get("event") == "wall_contact":
-            at, bead, wall = float(attrs["event_time"]), int(attrs["event_bead"]), str(attrs["event_wall"])
-            sim.event = fs.WallContact(at, bead, wall, pos[-1])
-        elif attrs.get("event") == "error":
-            run.error = fs.SimulationError(str(attrs.get("error", "error")), float(t[-1]), pos[-1])
-        run.sim = sim
         run.t, run.pos = t, pos
         run.zm = np.atleast_1d(distance_to_wall(pos, model.h)).astype(float)
         run.kappa = np.nan_to_num(np.atleast_1d(curvature(pos)).astype(float))
-        run.flips = list(sim.flips)
+        run.flips = list(run.sim.flips)
         run.replayed = float(t[-1])
         return run
 

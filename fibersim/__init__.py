@@ -32,7 +32,7 @@ from .simulation import (
     run,
     stream,
 )
-from .trajectory import load, save
+from .trajectory import load, resume, save
 
 __all__ = [
     "BeadOverlap",
@@ -52,6 +52,7 @@ __all__ = [
     "design",
     "load",
     "poiseuille",
+    "resume",
     "run",
     "save",
     "simple_shear",

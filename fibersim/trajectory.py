@@ -5,11 +5,13 @@ the flip table on its own dimension ``flip``: ``t_f, z_f, tau, alpha_f,
 kappa_f, gamma_f``. The attributes hold every model parameter, the package
 version, the integrator's step counts and the event that ended the run
 (``event = "t_end" | "wall_contact" | "error"``). Files are written
-atomically (to a temporary name, then renamed).
+atomically (to a temporary name, then renamed). `resume` continues a saved
+trajectory from its last sample.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -95,3 +97,46 @@ def load(path: str | os.PathLike) -> xr.Dataset:
     """Read a trajectory written by `save` (fully into memory)."""
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         return ds.load()
+
+
+def check_model(ds: xr.Dataset, model) -> None:
+    """Raise ValueError naming the first parameter of `FiberModel` ``model`` that trajectory ``ds`` was not run with."""
+    for key, wanted in model.describe().items():
+        saved = ds.attrs.get(key)
+        saved = saved.item() if isinstance(saved, np.generic) else saved  # as written: 0.2, not np.float64(0.2)
+        if isinstance(wanted, str):
+            same = saved == wanted
+        else:
+            same = saved is not None and math.isclose(float(saved), float(wanted), rel_tol=1e-12, abs_tol=1e-12)
+        if not same:
+            raise ValueError(f"the trajectory holds {key} = {saved!r}, the model {wanted!r}: not a run of it")
+
+
+def resume(ds: xr.Dataset, model):
+    """The `Simulation` of ``model`` at trajectory ``ds``'s last sample, with the file's flips and the event that
+    ended it (a wall contact stops it there too), and the file's error (a `SimulationError`, or None).
+
+    Raises ValueError when ``ds`` is not a trajectory of ``model`` (`check_model`) or its samples are not finite,
+    increasing times with positions (samples, N, 3); `ParameterError` for an impossible last state.
+    """
+    from .simulation import Flip, Simulation, SimulationError, WallContact
+
+    check_model(ds, model)
+    t = np.asarray(ds["time"], dtype=float)
+    pos = np.asarray(ds["positions"], dtype=float)
+    if t.ndim != 1 or len(t) < 1 or pos.shape != (len(t), model.N, 3):
+        raise ValueError(f"the trajectory's positions have shape {pos.shape}, not (samples, {model.N}, 3)")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(pos)) and np.all(np.diff(t) > 0)):
+        raise ValueError("the trajectory's times must be finite and increasing, its positions finite")
+    sim = Simulation(model, positions=pos[-1], time=float(t[-1]))
+    if ds.sizes.get("flip", 0):
+        table = [np.asarray(ds[k], dtype=float) for k in ("t_f", "z_f", "alpha_f", "kappa_f", "positions_f")]
+        for t_f, z_f, alpha, kappa, shape in zip(*table, strict=True):
+            sim.flips.append(Flip(float(t_f), float(z_f), float(alpha), float(kappa), shape))
+    attrs, error = ds.attrs, None
+    if attrs.get("event") == "wall_contact":
+        at, bead, wall = float(attrs["event_time"]), int(attrs["event_bead"]), str(attrs["event_wall"])
+        sim.event = WallContact(at, bead, wall, pos[-1])
+    elif attrs.get("event") == "error":
+        error = SimulationError(str(attrs.get("error", "error")), float(t[-1]), pos[-1])
+    return sim, error

@@ -451,6 +451,19 @@ def test_a_replay_of_another_model_is_refused_by_name():
         runner.Run.from_dataset(presets.preset_model(MODE2, True), bad)
 
 
+def test_a_replay_file_of_another_fiber_is_refused_naming_the_file_and_parameter(monkeypatch, tmp_path):
+    ds = load_replay(MODE2, True).copy()
+    ds.attrs["A"] = 0.3
+    monkeypatch.setattr(presets, "DATA", tmp_path)
+    fs.save(ds, presets.replay_path(MODE2, True))
+    load_replay.cache_clear()
+    try:
+        with pytest.raises(ValueError, match=r"mode_2_walls\.nc of preset .*A = 0\.3, the model 0\.2.*app_presets"):
+            load_replay(MODE2, True)
+    finally:
+        load_replay.cache_clear()
+
+
 def test_without_its_replay_a_preset_runs_live_and_says_so(explorer, monkeypatch, tmp_path):
     monkeypatch.setattr(presets, "DATA", tmp_path)
     load_replay.cache_clear()

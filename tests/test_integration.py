@@ -110,6 +110,33 @@ def test_trajectory_round_trips_through_netcdf(tmp_path):
     assert not list(tmp_path.glob(".*tmp"))
 
 
+def test_a_resumed_trajectory_goes_on_as_the_unbroken_run(tmp_path):
+    m = fs.FiberModel(N=6, A=0.5, z0=12.0)
+    whole = fs.Simulation(m)
+    whole.advance(1500.0, 5.0)
+    saved = fs.load(fs.save(fs.run(m, 700.0, dt_out=5.0), tmp_path / "run.nc"))
+    sim, error = fs.resume(saved, m)
+    assert error is None and sim.time == 700.0 and len(saved["t_f"]) > 0
+    assert [f.time for f in sim.flips] == list(saved["t_f"].values)  # the file's flips, carried on
+    np.testing.assert_array_equal(sim.positions, saved["positions"].values[-1])
+    sim.advance(1500.0, 5.0)
+    assert len(sim.flips) == len(whole.flips) > 0
+    # the stepper restarts at t = 700 (its step sizes anew): the runs part by ~2e-4 d, a lost state by O(1)
+    np.testing.assert_allclose(sim.positions, whole.positions, atol=2e-3)
+
+
+def test_resume_refuses_another_model_and_keeps_a_wall_contact(tmp_path):
+    traj = fs.run(fs.FiberModel(N=5, A=1.0, z0=12.0), 100.0, dt_out=10.0)
+    with pytest.raises(ValueError, match=r"A = 1\.0, the model 2\.0"):
+        fs.resume(traj, fs.FiberModel(N=5, A=2.0, z0=12.0))
+    stopped = traj.copy()
+    stopped.attrs.update(event="wall_contact", event_time=100.0, event_bead=1, event_wall="lower")
+    sim, _ = fs.resume(stopped, fs.FiberModel(N=5, A=1.0, z0=12.0))
+    assert sim.stopped and sim.event.wall == "lower"
+    sim.advance(200.0, 10.0)
+    assert sim.time == 100.0  # a run that met the wall does not go on
+
+
 def test_stream_yields_frames_at_the_interval():
     frames = []
     for fr in fs.stream(fs.FiberModel(N=5, A=1.0, z0=10.0), interval=7.5, t_end=30.0):
