@@ -288,13 +288,20 @@ class Explorer(pn.viewable.Viewer):
         if not self._syncing_slider:
             self.seek(event.new)
 
-    def stop(self) -> None:
-        """Pause."""
+    def _on_slider_move(self, event) -> None:
+        """The page's handle moves (a drag, before its release seeks: `_on_slider`): pause without moving the
+        handle, so that playback no longer sets it back under the pointer. A move within one step is not a drag."""
+        if not self._syncing_slider and self._wanted() and abs(event.new - event.old) > event.obj.step:
+            self.stop(follow=False)
+
+    def stop(self, follow: bool = True) -> None:
+        """Pause; ``follow``: the time slider shows the time shown (else it stays where the page put it)."""
         self.playing = False
         self._step_until = 0.0
         for run in self.runs:
             run.unwant(id(self))
-        self._sync_slider()
+        if follow:
+            self._sync_slider()
 
     def request_step(self) -> None:
         """Play one second, then pause."""
@@ -453,6 +460,7 @@ class Explorer(pn.viewable.Viewer):
         if self._view is None:
             controls, self._download, self._twin_download, self._time_slider = layout.control_column(self, MODEL_KEYS)
             self._time_slider.param.watch(self._on_slider, "value_throttled")
+            self._time_slider.param.watch(self._on_slider_move, "value")
             self._sync_slider()
             info = pn.Column(self._url_alert, self._alert, self._explain, self._readout, min_width=360, max_width=520)
             main, self._twin = layout.plots_view(self, info)

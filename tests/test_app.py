@@ -404,6 +404,23 @@ def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     assert explorer._runs[0].sim.n_steps == 0
 
 
+def test_a_drag_of_the_time_slider_pauses_so_that_playback_leaves_the_handle_alone(explorer):
+    """While playing, the handle follows the time shown; the page's first move of it (a drag) pauses playback,
+    which then no longer sets the handle back under the pointer, and the release seeks there."""
+    rendered(explorer)
+    explorer.preset = MODE2
+    slider = explorer._time_slider
+    assert play_until(explorer, lambda: explorer.time > 8000.0 and slider.value > 4000.0, timeout=10)
+    slider.value = slider.value + 0.5  # within one step: not a drag (the page's rounding of a pushed value)
+    assert explorer.playing
+    slider.value = 3000.0  # the page drags the handle
+    assert not explorer.playing and slider.value == 3000.0
+    explorer.tick()
+    assert slider.value == 3000.0  # nothing moves it back
+    release(slider, 2500.0)
+    assert explorer.time == 2500.0 and slider.value == 2500.0 and not explorer.playing
+
+
 def test_the_time_slider_goes_back_through_a_live_run(explorer):
     rendered(explorer)
     run = explorer._runs[0]

@@ -176,11 +176,15 @@ def test_preset_moves_within_a_second_and_screenshot(app_page):
     assert text(app_page, ".fs-state") == "playing"
     app_page.get_by_text("No walls, no plane for a stiff fiber").first.wait_for(timeout=5_000)
     assert wait_until(lambda: sim_time(app_page) > 1000, timeout=60, app_page=app_page)
-    # a tap at the time slider's start takes the view back to t = 0 and pauses; Play goes on from the end
+    # a tap at the time slider's start takes the view back to its start and pauses; Play goes on from the end
     track = app_page.locator(".fs-scrub .noUi-base").first.bounding_box()
+    end = float(app_page.locator(".fs-scrub .noUi-handle").first.get_attribute("aria-valuemax"))
     app_page.mouse.click(track["x"] + 1, track["y"] + track["height"] / 2)  # a tap at its start
-    wait_text(app_page, ".fs-time", "0")
     wait_text(app_page, ".fs-state", "paused")
+    # within the first pixel of the track (the end grows with the run: a pixel is ~100 t0 by now)
+    assert wait_until(lambda: sim_time(app_page) < 2 * end / track["width"], timeout=10, app_page=app_page), (
+        f"tapped at the start of 0 … {end} ({track['width']:.0f} px), shows {sim_time(app_page)}"
+    )
     app_page.locator(".fs-play button").first.click()
     assert wait_until(lambda: sim_time(app_page) >= 20000, timeout=20, app_page=app_page), sim_time(app_page)
     app_page.wait_for_timeout(3_000)
