@@ -2,7 +2,10 @@
 
 Per call (ms, best of 7 calibrated loops): ``sd_velocity`` (a stage evaluation), ``sd_mobility_and_ambient`` (the
 Jacobian's mobility, once per step), ``sd_lubrication`` and the walled ``grand_mobility``; then
-``Simulation.advance`` over 300 t0 (t0/s). N = 10, walls, a fiber after 100 t0 of A = 0.5 from z0 = 8.
+``Simulation.advance`` over 300 t0 (t0/s); beside them a dense solve of the 11N × 11N size of ``sd``'s mixed problem
+and an ``fts`` evaluation, and what an evaluation would still cost against ``fts``'s with the far field held (the
+lubrication and the solve: ``held_far_field_floor_over_fts``). N = 10, walls, a fiber after 100 t0 of A = 0.5 from
+z0 = 8.
 To compare two checkouts, alternate them on one machine, e.g.::
 
     for r in 1 2 3; do for w in ../base .; do PYTHONPATH=$w OPENBLAS_NUM_THREADS=1 \\
@@ -14,9 +17,13 @@ from __future__ import annotations
 import json
 import time
 
+import numpy as np
+
 import fibersim as fs
-from benchmarks.timing import bent_fiber_state, best_time
+from benchmarks.timing import bent_fiber_state, best_time, load
 from fibersim.hydro import stokesian as st
+from fibersim.hydro import velocity
+from fibersim.units import HYDRO_CODE
 
 
 def best_ms(fn, *args) -> float:
@@ -31,13 +38,21 @@ def best_ms(fn, *args) -> float:
 
 def main() -> None:
     sim, pos, m, force, flow = bent_fiber_state()
+    fs.compile_levels(("fts", "sd"))
+    a = np.random.default_rng(0).standard_normal((11 * m.N, 11 * m.N))
+    spd, rhs = a @ a.T + 11 * m.N * np.eye(11 * m.N), np.ones(11 * m.N)
     out = {
         "source": fs.__file__,
+        "load": load(),
         "velocity_ms": best_ms(st.sd_velocity, pos, force, True, m.h, flow),
         "mobility_ms": best_ms(st.sd_mobility_and_ambient, pos, True, m.h, flow),
         "lubrication_ms": best_ms(st.sd_lubrication, pos, True, m.h),
         "grand_mobility_walls_ms": best_ms(st.grand_mobility, pos, True, m.h),
+        "solve_11N_ms": best_ms(np.linalg.solve, spd, rhs),  # a dense solve of sd's size (its mixed problem)
+        "fts_velocity_ms": best_ms(velocity.VELOCITY_AT_LEVEL[HYDRO_CODE["fts"]], pos, force, True, m.h, flow),
     }
+    # what an evaluation would still cost with the far field held (not recomputed): the lubrication and the solve
+    out["held_far_field_floor_over_fts"] = (out["lubrication_ms"] + out["solve_11N_ms"]) / out["fts_velocity_ms"]
     run = fs.Simulation(fs.FiberModel(N=10, A=0.5, z0=8.0, hydrodynamics="sd"), positions=sim.positions, time=sim.time)
     t0 = time.perf_counter()
     run.advance(sim.time + 300.0, 300.0)
