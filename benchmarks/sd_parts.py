@@ -4,8 +4,9 @@ Per call (ms, best of 7 calibrated loops): ``sd_velocity`` (a stage evaluation),
 Jacobian's mobility, once per step), ``sd_lubrication`` and the walled ``grand_mobility``; then
 ``Simulation.advance`` over 300 t0 (t0/s); beside them a dense solve of the 11N × 11N size of ``sd``'s mixed problem
 and an ``fts`` evaluation, and what an evaluation would still cost against ``fts``'s with the far field held (the
-lubrication and the solve: ``held_far_field_floor_over_fts``). N = 10, walls, a fiber after 100 t0 of A = 0.5 from
-z0 = 8.
+lubrication and the solve: ``held_far_field_floor_over_fts``); and how fast that solve would converge refined with
+the matrix factorised at the step's start (``refinement_radius_*``, one refinement iteration ``refine_iteration_ms``).
+N = 10, walls, a fiber after 100 t0 of A = 0.5 from z0 = 8.
 To compare two checkouts, alternate them on one machine, e.g.::
 
     for r in 1 2 3; do for w in ../base .; do PYTHONPATH=$w OPENBLAS_NUM_THREADS=1 \\
@@ -18,6 +19,7 @@ import json
 import time
 
 import numpy as np
+import scipy.linalg
 
 import fibersim as fs
 from benchmarks.timing import bent_fiber_state, best_time, load
@@ -36,6 +38,15 @@ def best_ms(fn, *args) -> float:
     return 1e3 * best_time(calls, budget=0.1, repeats=7)
 
 
+def refinement_radius(pos: np.ndarray, force: np.ndarray, m, flow: np.ndarray, dt: float) -> float:
+    """Spectral radius of ``I − A(y)⁻¹ A(y + dt v)`` (A: ``sd``'s mixed matrix, v its velocities at y): the error
+    factor per iteration of a solve at the stage ``y + dt v`` refined with A factorised at the step's start y."""
+    a0 = st._sd_system(pos, True, m.h, flow)[0]
+    moved = np.ascontiguousarray(pos + dt * st.sd_velocity(pos, force, True, m.h, flow))
+    a1 = st._sd_system(moved, True, m.h, flow)[0]
+    return float(np.max(np.abs(np.linalg.eigvals(np.eye(len(a0)) - np.linalg.solve(a0, a1)))))
+
+
 def main() -> None:
     sim, pos, m, force, flow = bent_fiber_state()
     fs.compile_levels(("fts", "sd"))
@@ -51,6 +62,10 @@ def main() -> None:
         "solve_11N_ms": best_ms(np.linalg.solve, spd, rhs),  # a dense solve of sd's size (its mixed problem)
         "fts_velocity_ms": best_ms(velocity.VELOCITY_AT_LEVEL[HYDRO_CODE["fts"]], pos, force, True, m.h, flow),
     }
+    lu = scipy.linalg.lu_factor(spd)
+    out["refine_iteration_ms"] = best_ms(lambda: scipy.linalg.lu_solve(lu, rhs - spd @ (spd @ rhs)))  # 2 products
+    for frac in (0.5, 1.0):  # a stage at half a step and at a whole one
+        out[f"refinement_radius_{frac:g}_step"] = refinement_radius(pos, force, m, flow, frac * sim.step_size)
     # what an evaluation would still cost with the far field held (not recomputed): the lubrication and the solve
     out["held_far_field_floor_over_fts"] = (out["lubrication_ms"] + out["solve_11N_ms"]) / out["fts_velocity_ms"]
     run = fs.Simulation(fs.FiberModel(N=10, A=0.5, z0=8.0, hydrodynamics="sd"), positions=sim.positions, time=sim.time)
