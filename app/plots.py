@@ -75,10 +75,12 @@ def lean(figures: list[figure], shared: tuple | None = None) -> tuple:
     """The same pictures with fewer Bokeh models (each frame's message costs Bokeh time in proportion to the
     page's models): the glyphs of selected and muted points left to BokehJS ("auto": nothing here selects or
     mutes), and one filter, selection policy, label policy, ticker and tick formatter (they hold no state) shared by
-    all: ``shared`` (those of an earlier call) or new ones. Returns them."""
+    all: ``shared`` (those of an earlier call) or new ones; the ranges not synced back from the page. Returns them."""
     shared = shared or (AllIndices(), UnionRenderers(), AllLabels(), BasicTicker(), BasicTickFormatter())
     every, union, labels, ticker, formatter = shared
     for f in figures:
+        # the page's ranges (auto-ranged to the traces, or panned) are its own: not sent back at every frame
+        f.x_range.syncable = f.y_range.syncable = False
         for r in f.renderers:
             if isinstance(r, GlyphRenderer):
                 r.nonselection_glyph = r.muted_glyph = "auto"

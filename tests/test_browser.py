@@ -60,6 +60,8 @@ def app_page(url):
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
         context = browser.new_context(viewport={"width": 1600, "height": 1000}, accept_downloads=True)
         app_page = context.new_page()
+        app_page.sent = []  # (when, frame) of every websocket message the page sends
+        app_page.on("websocket", lambda ws: ws.on("framesent", lambda f: app_page.sent.append((time.time(), f))))
         # the first session pays for the numba kernels if their cache is cold
         app_page.goto(url, timeout=180_000)
         wait_text(app_page, ".fs-beads", "10", 180_000)
@@ -115,6 +117,13 @@ def test_play_advances_time(app_page):
     assert wait_until(lambda: sim_time(app_page) > t0 + 1, app_page=app_page), sim_time(app_page)
     t1 = sim_time(app_page)
     assert wait_until(lambda: sim_time(app_page) > t1, timeout=10, app_page=app_page)  # still moving
+    # while playing the page sends the server its heartbeat (every 2 s) and a plot's new size when its tick labels
+    # change, not its plots' ranges at every frame (75 messages in 4 s when it did)
+    w0 = time.time()
+    app_page.wait_for_timeout(4_000)
+    sent = [f for t, f in app_page.sent if t > w0 and isinstance(f, str) and f.startswith('{"events"')]
+    ranges = [f for f in sent if '"attr":"start"' in f or '"attr":"end"' in f]
+    assert not ranges and len(sent) <= 10, (len(sent), ranges[:2])
     app_page.locator(".fs-pause button").first.click()
     wait_text(app_page, ".fs-state", "paused")
 
