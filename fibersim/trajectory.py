@@ -14,12 +14,17 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
 
 from .files import replacing
 from .observables import curvature, distance_to_wall, shear_to_bending, tumbling_times
+
+if TYPE_CHECKING:
+    from .model import FiberModel
+    from .simulation import Simulation, SimulationError
 
 
 def _version() -> str:
@@ -99,7 +104,7 @@ def load(path: str | os.PathLike) -> xr.Dataset:
         return ds.load()
 
 
-def check_model(ds: xr.Dataset, model) -> None:
+def check_model(ds: xr.Dataset, model: FiberModel) -> None:
     """Raise ValueError naming the first parameter of `FiberModel` ``model`` that trajectory ``ds`` was not run with."""
     for key, wanted in model.describe().items():
         saved = ds.attrs.get(key)
@@ -112,7 +117,7 @@ def check_model(ds: xr.Dataset, model) -> None:
             raise ValueError(f"the trajectory holds {key} = {saved!r}, the model {wanted!r}: not a run of it")
 
 
-def resume(ds: xr.Dataset, model):
+def resume(ds: xr.Dataset, model: FiberModel) -> tuple[Simulation, SimulationError | None]:
     """The `Simulation` of ``model`` at trajectory ``ds``'s last sample, with the file's flips and the event that
     ended it (a wall contact stops it there too), and the file's error (a `SimulationError`, or None).
 
