@@ -40,6 +40,7 @@ from .forces import CONTACT_RANGE, CONTACT_STRENGTH, contact_force, contact_stif
 from .hydro.velocity import (
     bead_velocity,
     bead_velocity_with,
+    check_level,
     correction_at,
     mobility_and_ambient,
     mobility_and_ambient_with,
@@ -107,21 +108,49 @@ def _velocity_and_jacobian(
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def rhs(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> np.ndarray:
-    """Right-hand side f(y) (3N,) for flattened positions y (3N,); elastic = (k, l0, A); at the near-field levels
-    the force includes the contact repulsion (`fibersim.forces.contact_force`)."""
+def _rhs(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> np.ndarray:
+    """`rhs`, compiled for a constant level."""
     n = y.shape[0] // 3
     pos = y.reshape((n, 3))
     return bead_velocity(pos, _force(pos, level, elastic), level, walls, h, flow).reshape(3 * n)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> tuple:
-    """f(y) (3N,) and the W-method Jacobian ``M K + ∂v0/∂r`` (3N, 3N); K includes the contact stiffness at the
-    near-field levels."""
+def _rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> tuple:
+    """`rhs_and_jacobian`, compiled for a constant level."""
     pos = y.reshape((y.shape[0] // 3, 3))
     m, u_amb = mobility_and_ambient(pos, level, walls, h, flow)
     return _velocity_and_jacobian(pos, m, u_amb, level, flow, elastic)
+
+
+def _at_level(fn, level: Level):
+    """``fn(y, level, walls, h, flow, elastic)`` compiled for one level: the same arguments less ``level``."""
+    code = level.code
+
+    def at_level(y, walls, h, flow, elastic):
+        return fn(y, code, walls, h, flow, elastic)
+
+    at_level.__name__ = at_level.__qualname__ = f"{fn.__name__.lstrip('_')}_{level.name}"  # its own cache index
+    return nb.njit(cache=True, nogil=True, error_model="numpy")(at_level)
+
+
+#: by level code: `rhs` and `rhs_and_jacobian` compiled for that level (the level a constant, as in the steppers)
+RHS_AT_LEVEL = tuple(_at_level(_rhs, level) for level in LEVELS)
+RHS_AND_JACOBIAN_AT_LEVEL = tuple(_at_level(_rhs_and_jacobian, level) for level in LEVELS)
+
+
+def rhs(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> np.ndarray:
+    """Right-hand side f(y) (3N,) for flattened positions y (3N,); elastic = (k, l0, A); at the near-field levels
+    the force includes the contact repulsion (`fibersim.forces.contact_force`). Compiles only ``level``."""
+    check_level(level)
+    return RHS_AT_LEVEL[level](y, walls, h, flow, elastic)
+
+
+def rhs_and_jacobian(y: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, elastic: np.ndarray) -> tuple:
+    """f(y) (3N,) and the W-method Jacobian ``M K + ∂v0/∂r`` (3N, 3N); K includes the contact stiffness at the
+    near-field levels. Compiles only ``level``."""
+    check_level(level)
+    return RHS_AND_JACOBIAN_AT_LEVEL[level](y, walls, h, flow, elastic)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

@@ -27,27 +27,43 @@ PROBE = textwrap.dedent(
     import numba as nb, numpy as np
     from fibersim.hydro import velocity as v
 
+    from fibersim import integrate as ig
+
     @nb.njit
     def free_draining(pos, force, flow):
         return v.bead_velocity(pos, force, 0, True, 50.0, flow)
 
+    @nb.njit
+    def at_level(pos, force, level, flow):  # a level not known when this is compiled
+        return v.bead_velocity(pos, force, level, True, 50.0, flow)
+
     pos = np.array([[0.0, 0.0, 10.0], [1.01, 0.0, 10.0]])
-    u = free_draining(pos, np.zeros((2, 3)), np.array([0.0, 0.08, -0.0016]))
-    compiled = {k.__name__: len(k.signatures) for k in v.VELOCITY_AT_LEVEL}
-    print(json.dumps({"compiled": compiled, "u": u[0, 0]}))
+    flow = np.array([0.0, 0.08, -0.0016])
+    u = free_draining(pos, np.zeros((2, 3)), flow)
+    calls = [at_level(pos, np.zeros((2, 3)), 0, flow)[0, 0]]  # compiled code, the level given at run time
+    calls.append(v.bead_velocity(pos, np.zeros((2, 3)), 0, True, 50.0, flow)[0, 0])  # from Python
+    calls.append(v.mobility_and_ambient(pos, 0, True, 50.0, flow)[1][0])
+    elastic = np.array([80.0, 1.01, 1.0])  # the beads at rest length: no force
+    calls.append(ig.rhs(pos.reshape(-1).copy(), 0, True, 50.0, flow, elastic)[0])
+    compiled = {k.__name__: len(k.signatures) for k in v.VELOCITY_AT_LEVEL + v.MOBILITY_AT_LEVEL}
+    print(json.dumps({"compiled": compiled, "u": u[0, 0], "calls": calls}))
     """
 )
 
 
-def test_a_constant_level_compiles_that_level_only(tmp_path):
+def test_a_level_compiles_that_level_only_whether_constant_or_given_at_run_time(tmp_path):
     # an empty numba cache: a cached caller loads without registering its callees' signatures, so on a warm
     # cache the count would read 0 for the level that did run
     env = os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)}
     out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True, env=env).stdout
     res = json.loads(out.splitlines()[-1])
-    others = ("rpy_velocity", "fts_velocity", "sd_velocity", "mbsd_velocity", "mbsd42_velocity", "mbsd_mr_velocity")
-    assert res["compiled"] == {"free_draining_velocity": 1} | dict.fromkeys(others, 0)
+    others = [f"{lv}_{kind}" for lv in ("rpy", "fts", "sd", "mbsd", "mbsd42", "mbsd_mr") for kind in ("velocity",
+              "mobility_and_ambient")]  # fmt: skip
+    compiled = res["compiled"]
+    assert compiled["free_draining_velocity"] >= 1 and compiled["free_draining_mobility_and_ambient"] >= 1
+    assert {name: compiled[name] for name in others} == dict.fromkeys(others, 0)
     assert res["u"] == pytest.approx(0.08 * 10.0 - 0.0016 * 100.0)  # v0 at z = 10, no force
+    assert res["calls"] == pytest.approx([res["u"]] * 4)
 
 
 @pytest.mark.parametrize("compiled_constant", [True, False])

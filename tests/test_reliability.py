@@ -438,7 +438,7 @@ def test_a_process_killed_while_saving_never_leaves_a_half_written_file(tmp_path
 _OVERLAP = np.array([[0.0, 0.0, 10.0], [0.7, 0.1, 10.05], [1.3, 0.5, 10.3], [1.9, 0.6, 10.9]])
 
 
-@pytest.mark.timeout(900)  # its stepper part compiles the run-time-level path of the stepper (minutes on a cold cache)
+@pytest.mark.timeout(300)  # its stepper part compiles the stepper's parts for level 2 once more (cold cache)
 def test_compiled_kernels_agree_with_their_current_source():
     """Each cached kernel against its own Python source (``py_func``), which calls the current callees.
 
@@ -447,24 +447,25 @@ def test_compiled_kernels_agree_with_their_current_source():
     """
     from fibersim import integrate as ig
     from fibersim.forces import elastic_force
-    from fibersim.hydro.velocity import bead_velocity, mobility_and_ambient
+    from fibersim.hydro.velocity import MOBILITY_AT_LEVEL, VELOCITY_AT_LEVEL
 
     pos = _OVERLAP.copy()  # overlapping neighbours: the r < 2a forms are exercised
     flow = fs.poiseuille(50.0).coefficients
     force = np.random.default_rng(0).normal(size=pos.shape)
     elastic = np.array([80.0, 1.01, 0.2])
     for level in (1, 2):  # (sd, level 3, is left out: its first call compiles for ~20 s)
+        mobility, velocity = MOBILITY_AT_LEVEL[level], VELOCITY_AT_LEVEL[level]
         for walls in (True, False):
-            m, u = mobility_and_ambient(pos, level, walls, 50.0, flow)
-            m2, u2 = mobility_and_ambient.py_func(pos, level, walls, 50.0, flow)
+            m, u = mobility(pos, walls, 50.0, flow)
+            m2, u2 = mobility.py_func(pos, walls, 50.0, flow)
             np.testing.assert_allclose(m, m2, rtol=1e-10, atol=1e-13, err_msg=f"mobility level {level}")
             np.testing.assert_allclose(u, u2, rtol=1e-10, atol=1e-13)
-            v = bead_velocity(pos, force, level, walls, 50.0, flow)
-            v2 = bead_velocity.py_func(pos, force, level, walls, 50.0, flow)
-            np.testing.assert_allclose(v, v2, rtol=1e-10, atol=1e-13, err_msg=f"bead_velocity level {level}")
+            v = velocity(pos, force, walls, 50.0, flow)
+            v2 = velocity.py_func(pos, force, walls, 50.0, flow)
+            np.testing.assert_allclose(v, v2, rtol=1e-10, atol=1e-13, err_msg=f"bead velocity level {level}")
             y = pos.reshape(-1).copy()
             f = ig.rhs(y, level, walls, 50.0, flow, elastic)
-            f2 = bead_velocity.py_func(pos, elastic_force(pos, *elastic), level, walls, 50.0, flow).reshape(-1)
+            f2 = velocity.py_func(pos, elastic_force(pos, *elastic), walls, 50.0, flow).reshape(-1)
             np.testing.assert_allclose(f, f2, rtol=1e-10, atol=1e-12, err_msg=f"integrate.rhs level {level}")
     # the stepper, a few steps, against its Python source
     args = (0.0, 1e-2, 0.05, 0.0, 0.01)

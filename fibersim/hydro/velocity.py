@@ -19,11 +19,9 @@ The ambient flow is passed as its coefficients ``flow = (c0, c1, c2)`` of
 velocities (N, 3), matrices (3N, 3N), all in reduced units.
 
 Each level is its own pair of kernels (`MOBILITY_AT_LEVEL`, `VELOCITY_AT_LEVEL`, from the registry
-`fibersim.levels`).
-`mobility_and_ambient` and `bead_velocity` select one by the level code; in
-compiled code that gives the level as a constant (`fibersim.integrate`'s
-per-level steppers) the choice is made at compile time, so only that level's
-kernels are compiled.
+`fibersim.levels`). `mobility_and_ambient` and `bead_velocity` select one by the level code: from Python
+by looking it up, in compiled code (`fibersim.integrate`'s per-level steppers) at compile time, with the
+level a constant. Either way only that level's kernels are compiled.
 """
 
 from __future__ import annotations
@@ -105,10 +103,11 @@ def fts_velocity(pos: np.ndarray, force: np.ndarray, walls: bool, h: float, flow
     return u.reshape((n, 3))
 
 
-# Level selection. Inside compiled code a level given as a constant (`fibersim.integrate`'s per-level
-# steppers) reaches these selectors as a literal, and only that level's kernels are compiled: a user of
-# `fts` never waits for the `sd` kernels. A level known only at run time (a call from Python) compiles
-# the run-time dispatch over all levels. Both are built from the registry `fibersim.levels.LEVELS`.
+# Level selection. A call from Python picks the level's own kernel from the registry's tables, and compiles only
+# that level. Inside compiled code a level given as a constant (`fibersim.integrate`'s per-level steppers) reaches
+# these selectors' overloads as a literal, and only that level's kernels are compiled: a user of `fts` never
+# waits for the `sd` kernels. A compiled caller that passes a level only known at run time is recompiled with it
+# as a constant (`numba.literally`), one copy per level it meets.
 
 
 _BAD_LEVEL = "hydrodynamic level (code) is not one of " + ", ".join(f"{lv.code} {lv.name}" for lv in LEVELS)
@@ -122,108 +121,131 @@ def _kernel(module: str, name: str):
 #: the kernels of each level, indexed by its code (`fibersim.levels.Level`)
 MOBILITY_AT_LEVEL = tuple(_kernel(lv.module, lv.mobility) for lv in LEVELS)
 VELOCITY_AT_LEVEL = tuple(_kernel(lv.module, lv.velocity) for lv in LEVELS)
+#: by level code: its correction kernel and the mobility and velocity kernels taking the held correction (None
+#: for a level without one: `fibersim.levels.Level.correction`)
+CORRECTION_AT_LEVEL = tuple(_kernel(lv.module, lv.correction) if lv.correction else None for lv in LEVELS)
+MOBILITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.mobility_with) if lv.correction else None for lv in LEVELS)
+VELOCITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.velocity_with) if lv.correction else None for lv in LEVELS)
 
 
-def _check_level(level: int) -> None:
+def check_level(level: int) -> None:
+    """Raise ValueError naming the levels unless ``level`` is a level code."""
     if not 0 <= level < len(LEVELS):
         raise ValueError(_BAD_LEVEL)
 
 
-def _mobility_at(pos, level, walls, h, flow):
-    """The level's mobility and ambient velocity; in compiled code its overload below takes its place."""
-    _check_level(level)
+def mobility_and_ambient(pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray) -> tuple:
+    """Effective mobility (3N, 3N) and ambient bead velocity (3N,) at a hydrodynamic level."""
+    check_level(level)
     return MOBILITY_AT_LEVEL[level](pos, walls, h, flow)
 
 
-def _velocity_at(pos, force, level, walls, h, flow):
-    """The level's bead velocities; in compiled code its overload below takes its place."""
-    _check_level(level)
-    return VELOCITY_AT_LEVEL[level](pos, force, walls, h, flow)
-
-
-def _literal_level(level) -> int | None:
-    """The level's value when numba knows it at compile time, else None (then the run-time dispatch)."""
-    if isinstance(level, types.IntegerLiteral) and 0 <= level.literal_value < len(LEVELS):
-        return level.literal_value
-    return None
-
-
-def _mobility_from(code: int):
-    """Compiled run-time dispatch of the mobility over the levels ``code``, ``code`` + 1, …; others raise."""
-    kernel = MOBILITY_AT_LEVEL[code]
-    if code == len(LEVELS) - 1:
-
-        def last(pos, level, walls, h, flow):
-            if level == code:
-                return kernel(pos, walls, h, flow)
-            raise ValueError(_BAD_LEVEL)
-
-        return nb.njit(nogil=True, error_model="numpy")(last)
-    rest = _mobility_from(code + 1)
-
-    def this_or_rest(pos, level, walls, h, flow):
-        if level == code:
-            return kernel(pos, walls, h, flow)
-        return rest(pos, level, walls, h, flow)
-
-    return nb.njit(nogil=True, error_model="numpy")(this_or_rest)
-
-
-def _velocity_from(code: int):
-    """Compiled run-time dispatch of the velocity over the levels ``code``, ``code`` + 1, …; others raise."""
-    kernel = VELOCITY_AT_LEVEL[code]
-    if code == len(LEVELS) - 1:
-
-        def last(pos, force, level, walls, h, flow):
-            if level == code:
-                return kernel(pos, force, walls, h, flow)
-            raise ValueError(_BAD_LEVEL)
-
-        return nb.njit(nogil=True, error_model="numpy")(last)
-    rest = _velocity_from(code + 1)
-
-    def this_or_rest(pos, force, level, walls, h, flow):
-        if level == code:
-            return kernel(pos, force, walls, h, flow)
-        return rest(pos, force, level, walls, h, flow)
-
-    return nb.njit(nogil=True, error_model="numpy")(this_or_rest)
-
-
-_MOBILITY_ANY_LEVEL = _mobility_from(0)
-_VELOCITY_ANY_LEVEL = _velocity_from(0)
-
-
-@overload(_mobility_at, prefer_literal=True)
-def _mobility_at_overload(pos, level, walls, h, flow):
-    v = _literal_level(level)
-    if v is not None:
-        kernel = MOBILITY_AT_LEVEL[v]
-        return lambda pos, level, walls, h, flow: kernel(pos, walls, h, flow)
-    return lambda pos, level, walls, h, flow: _MOBILITY_ANY_LEVEL(pos, level, walls, h, flow)
-
-
-@overload(_velocity_at, prefer_literal=True)
-def _velocity_at_overload(pos, force, level, walls, h, flow):
-    v = _literal_level(level)
-    if v is not None:
-        kernel = VELOCITY_AT_LEVEL[v]
-        return lambda pos, force, level, walls, h, flow: kernel(pos, force, walls, h, flow)
-    return lambda pos, force, level, walls, h, flow: _VELOCITY_ANY_LEVEL(pos, force, level, walls, h, flow)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def mobility_and_ambient(pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray) -> tuple:
-    """Effective mobility (3N, 3N) and ambient bead velocity (3N,) at a hydrodynamic level."""
-    return _mobility_at(pos, level, walls, h, flow)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
 def bead_velocity(
     pos: np.ndarray, force: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray
 ) -> np.ndarray:
     """Velocities (N, 3) of beads at ``pos`` (N, 3) under internal forces ``force`` (N, 3)."""
-    return _velocity_at(pos, force, level, walls, h, flow)
+    check_level(level)
+    return VELOCITY_AT_LEVEL[level](pos, force, walls, h, flow)
+
+
+# Levels that hold a correction between refreshes (`fibersim.levels.Level.correction`; `fibersim.integrate.stepper`
+# carries the held one). For the other levels the held correction is an empty (0, 0) array and these entry points
+# are their plain kernels.
+
+
+def correction_at(pos: np.ndarray, level: int, walls: bool, h: float) -> np.ndarray:
+    """The correction a level holds between refreshes, computed at ``pos`` ((0, 0) for a level without one)."""
+    check_level(level)
+    kernel = CORRECTION_AT_LEVEL[level]
+    return np.zeros((0, 0)) if kernel is None else kernel(pos, walls, h)
+
+
+def mobility_and_ambient_with(
+    pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, corr: np.ndarray
+) -> tuple:
+    """`mobility_and_ambient` with the held correction ``corr`` (ignored by a level without one)."""
+    check_level(level)
+    if CORRECTION_AT_LEVEL[level] is None:
+        return MOBILITY_AT_LEVEL[level](pos, walls, h, flow)
+    return MOBILITY_WITH_AT_LEVEL[level](pos, walls, h, flow, corr)
+
+
+def bead_velocity_with(
+    pos: np.ndarray, force: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, corr: np.ndarray
+) -> np.ndarray:
+    """`bead_velocity` with the held correction ``corr`` (ignored by a level without one)."""
+    check_level(level)
+    if CORRECTION_AT_LEVEL[level] is None:
+        return VELOCITY_AT_LEVEL[level](pos, force, walls, h, flow)
+    return VELOCITY_WITH_AT_LEVEL[level](pos, force, walls, h, flow, corr)
+
+
+# Their compiled forms (numba overloads): the level is a constant there, and only its kernel is compiled. A level
+# that is no constant makes numba compile the caller again with it as one (`numba.literally`).
+
+
+@nb.njit(nogil=True)
+def _no_such_level(*args):
+    raise ValueError(_BAD_LEVEL)
+
+
+def _code(level) -> int | None:
+    """The level code numba knows at compile time (-1: a constant that is no level), None when it is not known."""
+    if not isinstance(level, types.IntegerLiteral):
+        return None
+    return level.literal_value if 0 <= level.literal_value < len(LEVELS) else -1
+
+
+def _kernel_at(table: tuple, code: int):
+    return _no_such_level if code < 0 else table[code]
+
+
+@overload(mobility_and_ambient, prefer_literal=True)
+def _mobility_and_ambient_overload(pos, level, walls, h, flow):
+    if (code := _code(level)) is None:
+        return lambda pos, level, walls, h, flow: nb.literally(level)
+    kernel = _kernel_at(MOBILITY_AT_LEVEL, code)
+    return lambda pos, level, walls, h, flow: kernel(pos, walls, h, flow)
+
+
+@overload(bead_velocity, prefer_literal=True)
+def _bead_velocity_overload(pos, force, level, walls, h, flow):
+    if (code := _code(level)) is None:
+        return lambda pos, force, level, walls, h, flow: nb.literally(level)
+    kernel = _kernel_at(VELOCITY_AT_LEVEL, code)
+    return lambda pos, force, level, walls, h, flow: kernel(pos, force, walls, h, flow)
+
+
+@overload(correction_at, prefer_literal=True)
+def _correction_at_overload(pos, level, walls, h):
+    if (code := _code(level)) is None:
+        return lambda pos, level, walls, h: nb.literally(level)
+    if code >= 0 and CORRECTION_AT_LEVEL[code] is None:
+        return lambda pos, level, walls, h: np.zeros((0, 0))
+    kernel = _kernel_at(CORRECTION_AT_LEVEL, code)
+    return lambda pos, level, walls, h: kernel(pos, walls, h)
+
+
+@overload(mobility_and_ambient_with, prefer_literal=True)
+def _mobility_and_ambient_with_overload(pos, level, walls, h, flow, corr):
+    if (code := _code(level)) is None:
+        return lambda pos, level, walls, h, flow, corr: nb.literally(level)
+    if code >= 0 and CORRECTION_AT_LEVEL[code] is None:
+        plain = MOBILITY_AT_LEVEL[code]
+        return lambda pos, level, walls, h, flow, corr: plain(pos, walls, h, flow)
+    kernel = _kernel_at(MOBILITY_WITH_AT_LEVEL, code)
+    return lambda pos, level, walls, h, flow, corr: kernel(pos, walls, h, flow, corr)
+
+
+@overload(bead_velocity_with, prefer_literal=True)
+def _bead_velocity_with_overload(pos, force, level, walls, h, flow, corr):
+    if (code := _code(level)) is None:
+        return lambda pos, force, level, walls, h, flow, corr: nb.literally(level)
+    if code >= 0 and CORRECTION_AT_LEVEL[code] is None:
+        plain = VELOCITY_AT_LEVEL[code]
+        return lambda pos, force, level, walls, h, flow, corr: plain(pos, force, walls, h, flow)
+    kernel = _kernel_at(VELOCITY_WITH_AT_LEVEL, code)
+    return lambda pos, force, level, walls, h, flow, corr: kernel(pos, force, walls, h, flow, corr)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -234,120 +256,3 @@ def bead_stresslets(pos: np.ndarray, force: np.ndarray, flow: np.ndarray) -> np.
     low = np.linalg.cholesky(-mes)
     rhs = bead_ambient_strain(pos, flow) - mus.T @ force.reshape(3 * n)
     return cholesky_solve(low, rhs.reshape((5 * n, 1))).reshape((n, 5))
-
-
-# Levels that hold a correction between refreshes (`fibersim.levels.Level.correction`; `fibersim.integrate.stepper`
-# carries the held one). For the other levels the held correction is an empty (0, 0) array and these entry points
-# are their plain kernels. The per-level steppers know the level at compile time; a plain call from Python
-# (a level known only at run time) takes the run-time dispatch.
-
-#: by level code: its correction kernel and the mobility and velocity kernels taking the held correction (None
-#: for a level without one)
-CORRECTION_AT_LEVEL = tuple(_kernel(lv.module, lv.correction) if lv.correction else None for lv in LEVELS)
-MOBILITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.mobility_with) if lv.correction else None for lv in LEVELS)
-VELOCITY_WITH_AT_LEVEL = tuple(_kernel(lv.module, lv.velocity_with) if lv.correction else None for lv in LEVELS)
-
-
-#: the one level that holds a correction: a level's code known only at run time (plain calls from Python, such
-#: as a stepper's ``py_func``) is dispatched on it; the per-level steppers know the level at compile time
-_HOLDING = [lv.code for lv in LEVELS if lv.correction]
-assert len(_HOLDING) == 1, "the run-time dispatch of the held correction knows one level that holds one"
-_HOLDING_CODE = _HOLDING[0]
-
-
-def _correction_for(pos, level, walls, h):
-    """The level's correction at ``pos``; in compiled code its overload below takes its place."""
-    _check_level(level)
-    kernel = CORRECTION_AT_LEVEL[level]
-    return np.zeros((0, 0)) if kernel is None else kernel(pos, walls, h)
-
-
-def _mobility_with(pos, level, walls, h, flow, corr):
-    _check_level(level)
-    if CORRECTION_AT_LEVEL[level] is None:
-        return MOBILITY_AT_LEVEL[level](pos, walls, h, flow)
-    return MOBILITY_WITH_AT_LEVEL[level](pos, walls, h, flow, corr)
-
-
-def _velocity_with(pos, force, level, walls, h, flow, corr):
-    _check_level(level)
-    if CORRECTION_AT_LEVEL[level] is None:
-        return VELOCITY_AT_LEVEL[level](pos, force, walls, h, flow)
-    return VELOCITY_WITH_AT_LEVEL[level](pos, force, walls, h, flow, corr)
-
-
-@overload(_correction_for, prefer_literal=True)
-def _correction_for_overload(pos, level, walls, h):
-    v = _literal_level(level)
-    if v is None:  # run-time dispatch
-        held = CORRECTION_AT_LEVEL[_HOLDING_CODE]
-        code = _HOLDING_CODE
-
-        def any_level(pos, level, walls, h):
-            return held(pos, walls, h) if level == code else np.zeros((0, 0))
-
-        return any_level
-    kernel = CORRECTION_AT_LEVEL[v]
-    if kernel is None:
-        return lambda pos, level, walls, h: np.zeros((0, 0))
-    return lambda pos, level, walls, h: kernel(pos, walls, h)
-
-
-@overload(_mobility_with, prefer_literal=True)
-def _mobility_with_overload(pos, level, walls, h, flow, corr):
-    v = _literal_level(level)
-    if v is None:  # run-time dispatch
-        held, code = MOBILITY_WITH_AT_LEVEL[_HOLDING_CODE], _HOLDING_CODE
-
-        def any_level(pos, level, walls, h, flow, corr):
-            if level == code:
-                return held(pos, walls, h, flow, corr)
-            return _MOBILITY_ANY_LEVEL(pos, level, walls, h, flow)
-
-        return any_level
-    if CORRECTION_AT_LEVEL[v] is None:
-        plain = MOBILITY_AT_LEVEL[v]
-        return lambda pos, level, walls, h, flow, corr: plain(pos, walls, h, flow)
-    kernel = MOBILITY_WITH_AT_LEVEL[v]
-    return lambda pos, level, walls, h, flow, corr: kernel(pos, walls, h, flow, corr)
-
-
-@overload(_velocity_with, prefer_literal=True)
-def _velocity_with_overload(pos, force, level, walls, h, flow, corr):
-    v = _literal_level(level)
-    if v is None:  # run-time dispatch
-        held, code = VELOCITY_WITH_AT_LEVEL[_HOLDING_CODE], _HOLDING_CODE
-
-        def any_level(pos, force, level, walls, h, flow, corr):
-            if level == code:
-                return held(pos, force, walls, h, flow, corr)
-            return _VELOCITY_ANY_LEVEL(pos, force, level, walls, h, flow)
-
-        return any_level
-    if CORRECTION_AT_LEVEL[v] is None:
-        plain = VELOCITY_AT_LEVEL[v]
-        return lambda pos, force, level, walls, h, flow, corr: plain(pos, force, walls, h, flow)
-    kernel = VELOCITY_WITH_AT_LEVEL[v]
-    return lambda pos, force, level, walls, h, flow, corr: kernel(pos, force, walls, h, flow, corr)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def correction_at(pos: np.ndarray, level: int, walls: bool, h: float) -> np.ndarray:
-    """The correction a level holds between refreshes, computed at ``pos`` ((0, 0) for a level without one)."""
-    return _correction_for(pos, level, walls, h)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def mobility_and_ambient_with(
-    pos: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, corr: np.ndarray
-) -> tuple:
-    """`mobility_and_ambient` with the held correction ``corr`` (ignored by a level without one)."""
-    return _mobility_with(pos, level, walls, h, flow, corr)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def bead_velocity_with(
-    pos: np.ndarray, force: np.ndarray, level: int, walls: bool, h: float, flow: np.ndarray, corr: np.ndarray
-) -> np.ndarray:
-    """`bead_velocity` with the held correction ``corr`` (ignored by a level without one)."""
-    return _velocity_with(pos, force, level, walls, h, flow, corr)
