@@ -2,7 +2,7 @@
 
 Everything that lists or dispatches on the levels derives from `LEVELS`: the names and codes
 (`fibersim.units.HYDRO_LEVELS`, `HYDRO_CODE`), `FiberModel.hydrodynamics`, the near-field checks, the kernel
-tables and run-time dispatch of `fibersim.hydro.velocity`, the per-level compiled steppers of `fibersim.integrate`,
+tables and level selection of `fibersim.hydro.velocity`, the per-level compiled steppers of `fibersim.integrate`,
 `fibersim.compile_levels`, the command line's ``--hydro`` and the app's level selector. Adding a level is a
 record here plus the module with its two kernels (and, for a level that holds a correction between refreshes,
 its three ``correction``/``*_with`` kernels and its ``refresh`` distance).

@@ -13,7 +13,7 @@ Solved as ``sd``'s mixed problem (`fibersim.hydro.stokesian.sd_velocity`) with t
 replaced by L + ΔR: one 11N solve per evaluation, ``sd``'s cost plus the refreshes.
 
 The kernels with the standard signature (`mbsd_mr_mobility_and_ambient`, `mbsd_mr_velocity`) compute ΔR afresh
-at each call: they are ``mbsd`` by the ``sd`` route, what run-time dispatch and one-off evaluations get; the
+at each call: they are ``mbsd`` by the ``sd`` route, what a call from Python and one-off evaluations get; the
 stepper uses the ``*_with`` kernels, which take the held ΔR.
 """
 
