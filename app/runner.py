@@ -161,11 +161,12 @@ def model_key(model: fs.FiberModel) -> tuple:
 class Run:
     """One fiber in one system, computed in its own thread while a watcher wants more of it."""
 
-    def __init__(self, model: fs.FiberModel):
+    def __init__(self, model: fs.FiberModel, sim: fs.Simulation | None = None):
+        """The run of ``model`` from its start, or from ``sim`` (a simulation of ``model`` to go on with)."""
         self.model = model
         self.walls = bool(model.walls)
         self.label = "walls" if self.walls else "no walls"
-        self.sim = fs.Simulation(model)  # raises ParameterError for a bad model
+        self.sim = fs.Simulation(model) if sim is None else sim  # raises ParameterError for a bad model
         self.error: fs.SimulationError | None = None
         self.rate = 1000.0 * (10.0 / model.N) ** 2  # simulated time per computing second, learned
         self.dt_sample = 1.0
@@ -195,8 +196,9 @@ class Run:
         Its flips, its end and its error are the file's (`fibersim.trajectory.resume`, which raises ValueError when
         ``ds`` is not a trajectory of ``model`` or its samples cannot be continued); so does a file too long to keep.
         """
-        run = cls(model)
-        run.sim, run.error = resume(ds, model)
+        sim, error = resume(ds, model)
+        run = cls(model, sim)
+        run.error = error
         t = np.asarray(ds["time"], dtype=float)
         pos = np.asarray(ds["positions"], dtype=float)
         if len(t) > HISTORY_LENGTH:
