@@ -48,6 +48,8 @@ FRAME_MS = 40
 LEAD_S = 2.0
 #: the traces get their new samples every this many frames (the beads every frame)
 TRACE_EVERY = 3
+#: the CSS class of the readout pane (`app.NotebookExplorer` finds its model by it)
+READOUT_CLASS = "fs-readout-pane"
 #: a served page reports every 2 s that it is open (`watch_page`); after this long without a report its
 #: fibers stop computing (a closed tab, a lost connection) until the page reports again
 PAGE_GONE_S = 5.0
@@ -102,7 +104,7 @@ class Explorer(pn.viewable.Viewer):
         self.stats = {k: deque(maxlen=200) for k in ("draw", "interval", "advanced")}
         self._alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
         self._url_alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
-        self._readout = pn.pane.HTML("", sizing_mode="stretch_width")
+        self._readout = pn.pane.HTML("", sizing_mode="stretch_width", css_classes=[READOUT_CLASS])
         self._explain = pn.pane.Markdown(PRESETS[self.preset][1], sizing_mode="stretch_width")
         self.param.watch(self._on_model_change, list(MODEL_KEYS))
         self.param.watch(lambda e: self._apply_preset(play=True), ["preset"])

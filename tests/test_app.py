@@ -717,6 +717,36 @@ def test_the_notebook_explorer_inlines_panels_stylesheets():
     ex.close()
 
 
+def test_the_notebook_readouts_new_texts_keep_panels_stylesheets_local():
+    """Panel links the readout pane's stylesheets from its CDN again with a new text; the notebook explorer points
+    them at the installed files (data: URLs) before the change leaves, and Panel keeps them from then on."""
+    import base64
+
+    from bokeh.models import ImportedStyleSheet, UIElement
+    from panel.io.resources import CDN_DIST, DIST_DIR
+
+    from app import NotebookExplorer
+
+    ex = NotebookExplorer()
+    doc = Document()
+    root = ex.panel().get_root(doc)
+    doc.add_root(root)
+    (readout,) = [m for m in root.select({"type": UIElement}) if "fs-readout-pane" in m.css_classes]
+    ex._displays = [(doc, [readout])]  # as `_repr_mimebundle_` records a display
+
+    def urls():
+        return [s.url for s in readout.stylesheets if isinstance(s, ImportedStyleSheet)]
+
+    ex._readout.object = "<b>text from elsewhere</b>"  # what Panel sends with a new text, without the explorer
+    assert [u for u in urls() if u.startswith(CDN_DIST)]
+    for width in (100.0, 200.0):
+        ex.channel_um = width  # a new readout text (its physical units)
+        assert urls() and all(u.startswith("data:text/css;base64,") for u in urls()), urls()
+    css = {base64.b64decode(u.split(",", 1)[1]).decode("utf-8") for u in urls()}
+    assert (DIST_DIR / "css" / "loading.css").read_text(encoding="utf-8") in css
+    ex.close()
+
+
 def test_unstable_planes_are_not_accumulation_planes():
     import pandas as pd
 

@@ -98,7 +98,8 @@ EXPLORER_LINKS = (
   if (!n) return null;
   const out = [];
   walk(n.shadowRoot || n, el => {
-    if (el.tagName === 'LINK' && el.href && !el.href.startsWith(location.origin)) out.push(el.href);
+    const local = el.href && (el.href.startsWith(location.origin) || el.href.startsWith('data:'));
+    if (el.tagName === 'LINK' && el.href && !local) out.push(el.href);
   });
   return [...new Set(out)];
 }"""
@@ -277,6 +278,7 @@ def test_play_moves_the_fiber_and_every_frame_reaches_the_page(notebook):
     f1, d1, w1 = page.evaluate("() => window.__frames"), _number(page, ".fs-frames"), time.perf_counter()
     t1, state = _number(page, ".fs-time"), _text(page, ".fs-state")
     beads1 = page.evaluate("() => window.__beads()")
+    links = page.evaluate(EXPLORER_LINKS)  # the readout's updates too keep their stylesheets inlined
     page.locator(".fs-pause button").first.click()
     received, drawn = (f1 - f0) / (w1 - w0), (d1 - d0) / (w1 - w0)
     print(
@@ -291,3 +293,4 @@ def test_play_moves_the_fiber_and_every_frame_reaches_the_page(notebook):
     assert received >= 0.7 * drawn, f"{received:.1f} frames/s reached the page of {drawn:.1f} drawn"
     assert received >= MIN_FPS, f"{received:.1f} frames/s reached the page (at least {MIN_FPS} wanted)"
     assert not [u for u in blocked if not u.split("?")[0].endswith(".css")]  # nor while playing
+    assert links == [], f"while playing, the explorer links stylesheets from outside: {links}"
