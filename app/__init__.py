@@ -72,20 +72,17 @@ def inline_stylesheets(model) -> int:
     """Replace the stylesheets that Bokeh ``model`` and its children link from Panel's CDN by the same files from the
     installed Panel, inlined (one shared InlineStyleSheet per file: the page gets each file once); return how many
     models changed."""
-    from bokeh.models import ImportedStyleSheet, InlineStyleSheet, UIElement
-    from panel.io.resources import CDN_DIST, DIST_DIR
+    from bokeh.models import InlineStyleSheet, UIElement
 
-    inlined: dict[str, InlineStyleSheet] = {}
+    inlined: dict[Path, InlineStyleSheet] = {}
     n = 0
     for m in model.select({"type": UIElement}):
         sheets, changed = list(m.stylesheets), False
         for i, sheet in enumerate(sheets):
-            if isinstance(sheet, ImportedStyleSheet) and sheet.url.startswith(CDN_DIST):
-                path = DIST_DIR / sheet.url[len(CDN_DIST) :].split("?")[0]
-                if path.is_file():
-                    if str(path) not in inlined:
-                        inlined[str(path)] = InlineStyleSheet(css=path.read_text(encoding="utf-8"))
-                    sheets[i], changed = inlined[str(path)], True
+            if (path := _installed_file(sheet)) is not None:
+                if path not in inlined:
+                    inlined[path] = InlineStyleSheet(css=path.read_text(encoding="utf-8"))
+                sheets[i], changed = inlined[path], True
         if changed:
             m.stylesheets = sheets
             n += 1
@@ -131,14 +128,20 @@ def local_stylesheet_urls(model) -> int:
     """Point the stylesheets that Bokeh ``model`` links from Panel's CDN at the installed Panel's files, as data: URLs;
     return how many changed. Only a URL changes: Bokeh's document need not look again for the models it holds, as it
     must when a stylesheet model is replaced (`inline_stylesheets`), so this is cheap enough for every frame."""
+    n = 0
+    for sheet in model.stylesheets:
+        if (path := _installed_file(sheet)) is not None:
+            sheet.url = _data_url(str(path))
+            n += 1
+    return n
+
+
+def _installed_file(sheet) -> Path | None:
+    """The installed Panel's file that stylesheet ``sheet`` links from Panel's CDN; None for any other stylesheet."""
     from bokeh.models import ImportedStyleSheet
     from panel.io.resources import CDN_DIST, DIST_DIR
 
-    n = 0
-    for sheet in model.stylesheets:
-        if isinstance(sheet, ImportedStyleSheet) and sheet.url.startswith(CDN_DIST):
-            path = DIST_DIR / sheet.url[len(CDN_DIST) :].split("?")[0]
-            if path.is_file():
-                sheet.url = _data_url(str(path))
-                n += 1
-    return n
+    if not (isinstance(sheet, ImportedStyleSheet) and sheet.url.startswith(CDN_DIST)):
+        return None
+    path = DIST_DIR / sheet.url[len(CDN_DIST) :].split("?")[0]
+    return path if path.is_file() else None
