@@ -78,7 +78,7 @@ LEVELS: tuple[Level, ...] = (
         summary="the same with 42-blob shells: the resolution check",
     ),
     Level(
-        "mbsd-mr", 6, near_field=True, live=False, module="multirate",
+        "mbsd-mr", 6, near_field=True, live=True, module="multirate",
         mobility="mbsd_mr_mobility_and_ambient", velocity="mbsd_mr_velocity",
         description="mbsd with its many-body correction held between refreshes (multirate)",
         summary="mbsd, many-body part refreshed when a bead has moved 0.02 d",

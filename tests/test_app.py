@@ -223,7 +223,7 @@ def test_a_value_outside_the_declared_bounds_is_refused_by_name(explorer, value)
         ("A", "0", r"`A`.*is out of range; allowed: a number from 0\.01 to 5"),
         ("speed", "1e9", r"`speed`.*is out of range; allowed: a number from 10 to 20000"),
         ("walls", "maybe", r"`walls`.*“maybe” is not true or false"),
-        ("hydrodynamics", "mbsd42", r"`hydrodynamics`.*is not one of 'none', 'rpy', 'fts', 'sd', 'mbsd'"),
+        ("hydrodynamics", "mbsd42", r"`hydrodynamics`.*is not one of 'none', 'rpy', 'fts', 'sd', 'mbsd', 'mbsd-mr'"),
         ("side_by_side", "<b>x</b>", r"`side_by_side`.*“&lt;b&gt;x&lt;/b&gt;” is not true or false"),
     ],
 )
@@ -256,7 +256,7 @@ def test_wall_contact_is_a_clear_message(explorer):
 
 def test_the_level_selector_offers_the_live_levels_only(explorer):
     """The app lists the levels that run live; `mbsd42` (~8 time units per second at N = 10) is refused by name."""
-    assert explorer.param.hydrodynamics.objects == ["none", "rpy", "fts", "sd", "mbsd"]
+    assert explorer.param.hydrodynamics.objects == ["none", "rpy", "fts", "sd", "mbsd", "mbsd-mr"]
     assert "mbsd42" in fs.units.HYDRO_LEVELS
     with pytest.raises(ValueError, match="mbsd42"):
         explorer.hydrodynamics = "mbsd42"

@@ -33,9 +33,9 @@ def bent_chain(n: int = 6, seed: int = 3, z: float = 3.0) -> np.ndarray:
     return pos - pos.mean(axis=0) + [0.0, 0.0, z]
 
 
-def test_it_is_a_near_field_level_that_refreshes():
+def test_it_is_a_near_field_level_that_refreshes_and_runs_live():
     lv = level("mbsd-mr")
-    assert lv.near_field and not lv.live and lv.refresh > 0.0
+    assert lv.near_field and lv.live and lv.refresh > 0.0
     assert ig.REFRESH_AT_LEVEL[lv.code] == lv.refresh
     assert all(ig.REFRESH_AT_LEVEL[other.code] == 0.0 for other in fs.levels.LEVELS if other is not lv)
 
