@@ -275,9 +275,10 @@ def test_the_model_controls_are_the_models_parameters(explorer):
         explorer.N = 201
 
 
-@pytest.mark.parametrize("level", ["sd"])
-def test_the_same_start_at_sd_flips_clear_of_the_wall(explorer, level):
-    """The near-field levels in the app: the start that touches the wall at fts (above) flips without contact."""
+@pytest.mark.parametrize("level", ["sd", "mbsd-mr"])
+def test_the_same_start_at_near_field_levels_flips_clear_of_the_wall(explorer, level):
+    """The near-field levels in the app (sd, and mbsd-mr with its held many-body part): the start that touches the
+    wall at fts (above) flips without contact."""
     rendered(explorer)
     explorer.param.update(N=10, A=1.0, z0=3.0, hydrodynamics=level, tilt=0.0, speed=20000.0)
     run = explorer._runs[0]
