@@ -88,6 +88,7 @@ class Explorer(pn.viewable.Viewer):
         self._scrubbed = False  # the time slider moved the shown time back: Play goes on from the end
         self._time_slider = None
         self._syncing_slider = False
+        self._pushed = deque(maxlen=64)  # the time slider's latest values set here (a notebook's page echoes them)
         self._readout_due = True
         self._shown = [0.0, 0.0]  # simulated time shown, per slot
         self._traced = [0.0, 0.0]  # simulated time streamed to the traces, per slot
@@ -283,6 +284,7 @@ class Explorer(pn.viewable.Viewer):
                 slider.param.update(value=value, end=end)
             else:
                 slider.param.update(end=end, value=value)
+            self._pushed.append(value)
         finally:
             self._syncing_slider = False
 
@@ -292,8 +294,11 @@ class Explorer(pn.viewable.Viewer):
 
     def _on_slider_move(self, event) -> None:
         """The page's handle moves (a drag, before its release seeks: `_on_slider`): pause without moving the
-        handle, so that playback no longer sets it back under the pointer. A move within one step is not a drag."""
-        if not self._syncing_slider and self._wanted() and abs(event.new - event.old) > event.obj.step:
+        handle, so that playback no longer sets it back under the pointer. A move within one step is not a drag, nor
+        is a value set here coming back late (a notebook's page sends the changes it applied back to the kernel)."""
+        if self._syncing_slider or not self._wanted() or abs(event.new - event.old) <= event.obj.step:
+            return
+        if not any(math.isclose(event.new, v, rel_tol=1e-12, abs_tol=1e-9) for v in self._pushed):
             self.stop(follow=False)
 
     def stop(self, follow: bool = True) -> None:

@@ -405,6 +405,22 @@ def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     assert explorer._runs[0].sim.n_steps == 0
 
 
+def test_a_late_echo_of_the_time_sliders_own_value_is_not_a_drag(explorer):
+    """A notebook's page sends the slider values it was given back to the kernel, late: such a value, seconds behind
+    the time shown, leaves playback going; a value the explorer never set is the page's drag, and pauses."""
+    rendered(explorer)
+    explorer.preset = MODE2
+    slider = explorer._time_slider
+    assert play_until(explorer, lambda: slider.value > 2000.0, timeout=10)
+    early = slider.value
+    assert play_until(explorer, lambda: slider.value > early + 1000.0, timeout=10)
+    latest = slider.value
+    slider.value = early  # the echo of a value set more than a thousand t0 ago
+    assert explorer.playing
+    slider.value = 0.5 * (early + latest) + 0.25  # never set here: the page's own move
+    assert not explorer.playing
+
+
 def test_a_drag_of_the_time_slider_pauses_so_that_playback_leaves_the_handle_alone(explorer):
     """While playing, the handle follows the time shown; the page's first move of it (a drag) pauses playback,
     which then no longer sets the handle back under the pointer, and the release seeks there."""
