@@ -81,12 +81,8 @@ PROBE = textwrap.dedent(
 
     def snapshot():
         from app.explorer import Explorer
-        from panel.io.state import state
         if "gc" in curdoc().session_context.request.arguments:
             gc.collect()  # only after the load: a full collection pauses the event loop
-        # Panel's own process-wide timer (state._cleanup_busy_counter every 10 s, started by the first busy
-        # event, never stopped, session_scoped=False) is not a session's and is reported apart
-        panel_timer = state._busy_cleanup_scheduled
         explorers, sessions, running = [], [], []
         for o in gc.get_objects():  # one pass, exact types: the walk holds the event loop (~0.1 s)
             t = type(o)
@@ -109,7 +105,8 @@ PROBE = textwrap.dedent(
                  None if e._last_tick is None else round(time.perf_counter() - e._last_tick, 2)]
                 for e in explorers
             ),
-            "callbacks": sum(1 for o in running if o is not panel_timer),
+            # the explorers' frame callbacks (Panel's own process-wide timer, every 10 s, is in the names only)
+            "callbacks": sum(1 for o in running if isinstance(getattr(o.callback, "__self__", None), Explorer)),
             "callback_names": sorted(
                 getattr(o.callback, "__qualname__", repr(o.callback)) + "@" + str(o.period) for o in running
             ),
