@@ -20,23 +20,18 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from serving import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, text, wait_text  # noqa: E402
+from serving import CHROMIUM, CHROMIUM_ARGS, FIND, free_port, start_server, stop_server, text, wait_text  # noqa: E402
 
 #: the time slider's track and handle in the page (Bokeh renders in shadow DOM): x of the track's start and its
 #: width, the handle's centre, its value and the slider's end
-GEOMETRY = """() => {
-  const deep = (root, sel) => {
-    if (root.shadowRoot) { const f = deep(root.shadowRoot, sel); if (f) return f; }
-    const q = root.querySelector(sel); if (q) return q;
-    for (const el of root.querySelectorAll('*'))
-      if (el.shadowRoot) { const f = deep(el.shadowRoot, sel); if (f) return f; }
-    return null;
-  };
-  const host = deep(document, '.fs-scrub'), base = deep(host, '.noUi-base'), handle = deep(host, '.noUi-handle');
+GEOMETRY = f"""() => {{
+  {FIND}
+  const host = find(document, '.fs-scrub'), root = host.shadowRoot || host;
+  const base = find(root, '.noUi-base'), handle = find(root, '.noUi-handle');
   const b = base.getBoundingClientRect(), h = handle.getBoundingClientRect();
-  return {x0: b.x, w: b.width, y: b.y + b.height / 2, hx: h.x + h.width / 2,
-          value: +handle.getAttribute('aria-valuenow'), end: +handle.getAttribute('aria-valuemax')};
-}"""
+  return {{x0: b.x, w: b.width, y: b.y + b.height / 2, hx: h.x + h.width / 2,
+          value: +handle.getAttribute('aria-valuenow'), end: +handle.getAttribute('aria-valuemax')}};
+}}"""
 
 
 def drag(page, k: int, pause: float) -> dict:

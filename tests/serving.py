@@ -17,19 +17,23 @@ CHROMIUM_ARGS = [
     "--disable-component-update", "--disable-sync",
 ]  # fmt: skip
 
-#: JS: the text of the first element matching a CSS selector, searched through open shadow roots (Bokeh's)
-FIND_TEXT = """(sel) => {
-  function find(root) {
-    const e = root.querySelector(sel);
-    if (e) return e;
-    for (const el of root.querySelectorAll('*')) {
-      if (el.shadowRoot) { const r = find(el.shadowRoot); if (r) return r; }
-    }
-    return null;
+#: JS: ``find(root, sel)``, the first element below ``root`` matching a CSS selector, searched through open shadow
+#: roots (Bokeh's), or null
+FIND = """function find(root, sel) {
+  const e = root.querySelector(sel);
+  if (e) return e;
+  for (const el of root.querySelectorAll('*')) {
+    if (el.shadowRoot) { const r = find(el.shadowRoot, sel); if (r) return r; }
   }
-  const e = find(document);
-  return e ? e.textContent : null;
+  return null;
 }"""
+
+#: JS: the text of the first element matching a CSS selector, searched through open shadow roots (Bokeh's)
+FIND_TEXT = f"""(sel) => {{
+  {FIND}
+  const e = find(document, sel);
+  return e ? e.textContent : null;
+}}"""
 
 #: JS: for every Bokeh canvas, its size and whether anything but the background was drawn on it
 CANVASES = """() => {

@@ -36,7 +36,7 @@ playwright = pytest.importorskip("playwright.sync_api")
 pytest.importorskip("panel")
 pytest.importorskip("jupyterlab", reason="jupyterlab is not installed (environment.txt pins it)")
 
-from serving import CHROMIUM, CHROMIUM_ARGS, FIND_TEXT, free_port  # noqa: E402
+from serving import CHROMIUM, CHROMIUM_ARGS, FIND, FIND_TEXT, free_port  # noqa: E402
 
 NOTEBOOK = ROOT / "notebooks" / "05_modes_and_gamma.ipynb"
 VIEWPORT = {"width": 1280, "height": 900}
@@ -46,11 +46,6 @@ MEASURE_S = 10.0
 #: ipywidget: this leaves room for a loaded machine, and fails with Panel's default comm, about 4.5 frames/s, or
 #: where only the frames that change the readout reach the page, about 5 frames/s)
 MIN_FPS = 10.0
-
-#: JS: the first element matching a CSS selector, searched through open shadow roots (Bokeh's)
-FIND = "function find(root, sel) { const e = root.querySelector(sel); if (e) return e;" \
-    " for (const el of root.querySelectorAll('*')) if (el.shadowRoot) { const r = find(el.shadowRoot, sel);" \
-    " if (r) return r; } return null; }"  # fmt: skip
 
 #: JS helpers: ``explorer()``, the explorer's outermost element (climbing out of the shadow roots from its Play
 #: button) or null; ``walk(root, f)``, f(el) for every element below ``root``, through open shadow roots
