@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import asyncio
 import io
 import json
 import re
 import sys
 import threading
 import time
-import weakref
 from pathlib import Path
 
 import numpy as np
@@ -58,19 +58,6 @@ def play_until(ex: Explorer, done, timeout: float = 60.0) -> bool:
         ex.tick()
         time.sleep(0.02)
     return done()
-
-
-class FakeSession:
-    """Just enough of a Bokeh SessionContext for Panel to treat a Document as served."""
-
-    id = "test-session"
-    session = None
-    server_context = None
-
-    class request:
-        arguments: dict = {}
-        cookies: dict = {}
-        headers: dict = {}
 
 
 def beads_drawn(ex: Explorer, slot: int = 0) -> int:
@@ -601,24 +588,43 @@ def test_history_and_traces_are_bounded():
 
 
 def test_session_destroyed_stops_callback_and_runs():
-    ctx = FakeSession()
-    doc = Document()
-    doc._session_context = weakref.ref(ctx)
-    with set_curdoc(doc):
-        ex = Explorer()
-        doc.add_root(ex.panel().get_root(doc))
+    """A served session (Bokeh's own session machinery, no server socket) that is destroyed leaves nothing running."""
+    from bokeh.application import Application
+    from bokeh.application.handlers import FunctionHandler
+    from bokeh.application.handlers.document_lifecycle import DocumentLifecycleHandler
+    from bokeh.server.contexts import ApplicationContext
+    from tornado.httputil import HTTPServerRequest
+    from tornado.ioloop import IOLoop
+
+    made: list[Explorer] = []
+
+    def build(doc):
+        with set_curdoc(doc):
+            made.append(Explorer())
+            doc.add_root(made[0].panel().get_root(doc))
+
+    async def serve_and_destroy():
+        # as `panel serve` does: the app's handler and the one that calls the document's session-destroyed callbacks
+        app = Application(FunctionHandler(build), DocumentLifecycleHandler())
+        ctx = ApplicationContext(app, io_loop=IOLoop.current())
+        session = await ctx.create_session_if_needed("test-session", HTTPServerRequest(method="GET", uri="/app"))
+        ex = made[0]
         run = ex._runs[0]
         assert run.watchers == 1
-        ex.start()
+        assert session.document.session_destroyed_callbacks, "the explorer registers a session-destroyed callback"
+        with set_curdoc(session.document):
+            ex.start()
         run.want(id(ex), 1e6, ex.speed)
         deadline = time.time() + 10
         while not run.alive and time.time() < deadline:
-            time.sleep(0.05)
-        assert run.alive
-        callbacks = list(doc.session_destroyed_callbacks)
-        assert callbacks, "the explorer registers a session-destroyed callback"
-        for cb in callbacks:
-            cb(ctx)
+            await asyncio.sleep(0.05)
+        assert run.alive and ex.active
+        context = session.document.session_context
+        session.destroy()  # what the server does with a session nobody uses any more
+        await ctx.application.on_session_destroyed(context)
+        return ex, run
+
+    ex, run = asyncio.run(serve_and_destroy())
     assert not ex.active and not run.alive
     assert ex.runs == []
 

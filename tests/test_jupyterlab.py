@@ -104,7 +104,7 @@ EXPLORER_LINKS = (
 #: not empty): each is one frame applied by Bokeh in the page
 COUNT_FRAMES = """() => {
   const sources = [];
-  for (const doc of window.Bokeh.documents) for (const m of doc._all_models.values()) {
+  for (const doc of window.Bokeh.documents) for (const m of doc.all_models) {
     if (m.type !== 'ColumnDataSource') continue;
     const keys = [...(m.data instanceof Map ? m.data.keys() : Object.keys(m.data))];
     if (keys.length === 2 && keys.includes('x') && keys.includes('z')) sources.push(m);
