@@ -64,18 +64,6 @@ class Turns:
 
 #: the computing turns of this process: one core fewer than the machine has (at least one)
 TURNS = Turns(max(1, (os.cpu_count() or 2) - 1))
-#: how much nicer than the server the run threads are: when the cores are busy the event loop (drawing, HTTP)
-#: goes first, and the runs compute with what is left
-RUN_NICE = 10
-
-
-def lower_priority() -> None:
-    """Make the calling thread ``RUN_NICE`` nicer than the process (Linux: a thread has a niceness of its own)."""
-    try:
-        tid = threading.get_native_id()
-        os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + RUN_NICE))
-    except (AttributeError, OSError):  # no per-thread priority here, or not allowed: the runs share equally
-        pass
 
 
 _warm_lock = threading.Lock()
@@ -264,7 +252,6 @@ class Run:
         """The worker thread: advance in chunks, each in its turn (`TURNS`), while a watcher wants more.
 
         Before its first chunk the level's kernels are made ready (`ensure_compiled`), outside the turns."""
-        lower_priority()
         ready = False
         while True:
             with self._wake:
