@@ -136,7 +136,7 @@ def plots_view(ex, info: pn.Column) -> tuple[pn.FlexBox, pn.Row]:
     planes = ex.planes
     note = pn.pane.Markdown(
         "Γ diagram: modes 1, 2, 3 (blue, green, orange) between the lines `z = h/2 − Γ·A` with "
-        f"Γ0 = {planes.gamma0:.0f} and Γ1 = {planes.gamma1:.0f} ({planes.gamma_source}); "
+        f"Γ0 = {planes.gamma0:.0f} and Γ1 = {planes.gamma1:.0f} (measured: fibersim.planes.shipped); "
         "□ the paper's planes (N = 10, walls); ● solid / ▲ dashed: the shipped z_c(A) for this N and level, "
         "with / without walls (hollow: unstable), ▼ leaves the channel. "
         f"{planes.message[:1].upper()}{planes.message[1:]}.",

@@ -12,7 +12,19 @@ from fibersim.observables import distance_to_wall, shear_to_bending
 from fibersim.units import HYDRO_LEVELS, PhysicalScale
 
 from .plots import SLOT_COLOURS
-from .runner import Run, fmt
+from .runner import Run
+
+
+def fmt(x, digits: int = 4, unit: str = "") -> str:
+    """A number for a readout; '–' for anything missing or not finite (the app never shows NaN)."""
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return "–"
+    if not math.isfinite(v):
+        return "–"
+    return f"{v:.{digits}g} {unit}".rstrip()
+
 
 #: the readout's rows: label, reduced value, physical value (each from one fiber's `readout_values`)
 ROWS = (

@@ -66,36 +66,28 @@ class Turns:
 TURNS = Turns(max(1, (os.cpu_count() or 2) - 1))
 
 
-_warm_lock = threading.Lock()
-_warm = {"done": False, "seconds": None}
-
-
-def warm_up() -> float:
-    """Compile (or load from numba's cache) the kernels with a tiny run, once per process; return seconds."""
-    with _warm_lock:
-        if not _warm["done"]:
-            level = fs.FiberModel.hydrodynamics  # the default level: what a session starts with
-            _warm.update(done=True, seconds=fs.compile_levels((level,))[level])
-            _compiled.add(level)
-        return _warm["seconds"]
-
-
-_compiled: set[str] = set()
+#: seconds that readying each level's kernels took in this process (`ensure_compiled`)
+_compiled: dict[str, float] = {}
 _compile_lock = threading.Lock()
 
 
-def ensure_compiled(level: str) -> None:
-    """Compile (or load from numba's cache) the kernels of ``level`` with its probe run, once per process.
+def ensure_compiled(level: str) -> float:
+    """Compile (or load from numba's cache) the kernels of ``level`` with its probe run, once per process; return
+    the seconds it took then.
 
     A run calls it before its first chunk, outside the computing turns (`TURNS`): a level's first use on a fresh
     machine compiles for 20–70 s, and meanwhile the runs of compiled levels go on computing in their turns.
     """
-    if level in _compiled:
-        return
-    with _compile_lock:
-        if level not in _compiled:
-            fs.compile_levels((level,))
-            _compiled.add(level)
+    if level not in _compiled:
+        with _compile_lock:
+            if level not in _compiled:
+                _compiled[level] = fs.compile_levels((level,))[level]
+    return _compiled[level]
+
+
+def warm_up() -> float:
+    """Ready the default level's kernels (what a session starts with), once per process; return seconds."""
+    return ensure_compiled(fs.FiberModel.param["hydrodynamics"].default)
 
 
 _precompile: dict = {"proc": None}
@@ -119,17 +111,6 @@ def precompile_in_background(levels: tuple[str, ...] = OTHER_LIVE_LEVELS) -> sub
     _precompile["proc"] = proc
     threading.Thread(target=proc.wait, name="precompile-reaper", daemon=True).start()  # no zombie left
     return proc
-
-
-def fmt(x, digits: int = 4, unit: str = "") -> str:
-    """A number for a readout; '–' for anything missing or not finite (the app never shows NaN)."""
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return "–"
-    if not math.isfinite(v):
-        return "–"
-    return f"{v:.{digits}g} {unit}".rstrip()
 
 
 def nice_step(x: float) -> float:

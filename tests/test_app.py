@@ -28,7 +28,8 @@ from app import presets, runner, tables  # noqa: E402
 from app.designer import Designer  # noqa: E402
 from app.explorer import TRACE_LENGTH, Explorer, url_values  # noqa: E402
 from app.presets import CUSTOM, PRESETS, REPLAY_T_END, load_replay, replay_models  # noqa: E402
-from app.runner import HISTORY_LENGTH, fmt, warm_up  # noqa: E402
+from app.readout import fmt  # noqa: E402
+from app.runner import HISTORY_LENGTH, warm_up  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -649,23 +650,25 @@ def test_mode_estimate_uses_thresholds():
 
 
 def test_without_shipped_table(monkeypatch):
-    """The app works without fibersim.planes.shipped: no z_c curves, and it says so."""
-    import importlib
+    """Without a readable planes.csv the app draws no z_c curves, says why, and keeps the thresholds."""
+    from fibersim.planes import shipped
 
-    real = importlib.import_module
+    def missing():
+        raise FileNotFoundError("planes.csv")
 
-    def fake(name, *a, **k):
-        if name == "fibersim.planes.shipped":
-            raise ImportError("missing")
-        return real(name, *a, **k)
-
-    monkeypatch.setattr(tables.importlib, "import_module", fake)
-    monkeypatch.setitem(tables._cache, "value", None)
-    planes = tables.load()
-    assert not planes.available and "no shipped table" in planes.message
-    assert planes.rows(10, "fts", True) is None and planes.z_c(10, 0.2, True, "fts") == []
-    assert planes.gamma0 == pytest.approx(39.0) and planes.gamma1 == pytest.approx(279.0)
-    monkeypatch.setitem(tables._cache, "value", None)
+    monkeypatch.setattr(shipped, "load_planes", missing)
+    tables.load.cache_clear()
+    try:
+        planes = tables.load()
+        assert planes.frame is None and "no shipped table" in planes.message and "planes.csv" in planes.message
+        assert planes.rows(10, "fts", True) is None and planes.z_c(10, 0.2, True, "fts") == []
+        assert planes.gamma0 == shipped.GAMMA0 < planes.gamma1 == shipped.GAMMA1
+        ex = Explorer()
+        rendered(ex)
+        assert ex.figures.curves.data["xs"] == [] and ex.figures.points.data["A"] == []
+        ex.close()
+    finally:
+        tables.load.cache_clear()
 
 
 def test_paper_planes_lookup():
@@ -793,7 +796,7 @@ def test_a_level_is_made_ready_outside_the_computing_turns_once(monkeypatch):
         calls.append((tuple(levels), runner.TURNS._busy))
         return {name: 0.0 for name in levels}
 
-    monkeypatch.setattr(runner, "_compiled", set())
+    monkeypatch.setattr(runner, "_compiled", {})
     monkeypatch.setattr(runner.fs, "compile_levels", compile_levels)
     runs = [runner.acquire(fs.FiberModel(N=5, z0=z0)) for z0 in (11.0, 12.0)]
     try:
