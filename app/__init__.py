@@ -1,12 +1,10 @@
 """The fibersim Panel app: ``panel serve app/app.py``; in Jupyter ``from fibersim_app import embed; embed()``."""
 
-import base64
-import functools
 from pathlib import Path
 
-from .explorer import READOUT_CLASS, Explorer, warm_up
+from .explorer import Explorer, warm_up
 
-__all__ = ["Explorer", "NotebookExplorer", "embed", "inline_stylesheets", "local_stylesheet_urls", "warm_up"]
+__all__ = ["Explorer", "NotebookExplorer", "embed", "inline_stylesheets", "warm_up"]
 
 
 class NotebookExplorer(Explorer):
@@ -39,33 +37,12 @@ class NotebookExplorer(Explorer):
         if pn.config.comms != "ipywidgets":
             return self.panel()._repr_mimebundle_(include, exclude)
         from bokeh.document import Document
-        from bokeh.models import UIElement
         from jupyter_bokeh.widgets import BokehModel
 
-        doc = Document()
-        model = self.panel().get_root(doc)
+        model = self.panel().get_root(Document())
         inline_stylesheets(model)
-        readouts = [m for m in model.select({"type": UIElement}) if READOUT_CLASS in m.css_classes]
-        self._displays = [*getattr(self, "_displays", []), (doc, readouts)]
         widget = BokehModel(model, combine_events=True)
         return widget._repr_mimebundle_(include=include, exclude=exclude)
-
-    def _update_readout(self) -> None:
-        """The readout. With its first new text Panel gives its pane the stylesheets it links from its CDN (offline
-        those fail), and the same ones with every text after: they are pointed at the installed files before the
-        change leaves (each display's document held meanwhile; `local_stylesheet_urls`)."""
-        displays = getattr(self, "_displays", [])
-        held = [doc for doc, _ in displays if doc.callbacks.hold_value is None]
-        for doc in held:
-            doc.hold("combine")
-        try:
-            super()._update_readout()
-            for _, readouts in displays:
-                for model in readouts:
-                    local_stylesheet_urls(model)
-        finally:
-            for doc in held:
-                doc.unhold()
 
 
 def inline_stylesheets(model) -> int:
@@ -116,24 +93,6 @@ def embed(**params) -> NotebookExplorer:
         )
         pn.extension(inline=True)
     return NotebookExplorer(**params)
-
-
-@functools.cache
-def _data_url(path: str) -> str:
-    """The CSS file at ``path`` as a data: URL."""
-    return "data:text/css;base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
-
-
-def local_stylesheet_urls(model) -> int:
-    """Point the stylesheets that Bokeh ``model`` links from Panel's CDN at the installed Panel's files, as data: URLs;
-    return how many changed. Only a URL changes: Bokeh's document need not look again for the models it holds, as it
-    must when a stylesheet model is replaced (`inline_stylesheets`), so this is cheap enough for every frame."""
-    n = 0
-    for sheet in model.stylesheets:
-        if (path := _installed_file(sheet)) is not None:
-            sheet.url = _data_url(str(path))
-            n += 1
-    return n
 
 
 def _installed_file(sheet) -> Path | None:

@@ -23,6 +23,7 @@ from collections import deque
 import numpy as np
 import panel as pn
 import param
+from bokeh.models import Div
 
 import fibersim as fs
 from fibersim import levels
@@ -48,8 +49,6 @@ FRAME_MS = 40
 LEAD_S = 2.0
 #: the traces get their new samples every this many frames (the beads every frame)
 TRACE_EVERY = 3
-#: the CSS class of the readout pane (`app.NotebookExplorer` finds its model by it)
-READOUT_CLASS = "fs-readout-pane"
 #: a served page reports every 2 s that it is open (`watch_page`); after this long without a report its
 #: fibers stop computing (a closed tab, a lost connection) until the page reports again
 PAGE_GONE_S = 5.0
@@ -105,7 +104,9 @@ class Explorer(pn.viewable.Viewer):
         self.stats = {k: deque(maxlen=200) for k in ("draw", "interval", "advanced")}
         self._alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
         self._url_alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
-        self._readout = pn.pane.HTML("", sizing_mode="stretch_width", css_classes=[READOUT_CLASS])
+        # the readout, a few times a second: a plain Bokeh Div (a new text is one property; an HTML pane's new text
+        # costs Panel's pane machinery 25 times as much, and brings stylesheets linked from its CDN)
+        self._readout = Div(text="", sizing_mode="stretch_width", css_classes=["fs-readout-pane"])
         self._explain = pn.pane.Markdown(PRESETS[self.preset][1], sizing_mode="stretch_width")
         self.param.watch(self._on_model_change, list(MODEL_KEYS))
         self.param.watch(lambda e: self._apply_preset(play=True), ["preset"])
@@ -446,7 +447,14 @@ class Explorer(pn.viewable.Viewer):
         cols = [self.readout_values(s) for s in range(2) if self._runs[s] is not None]
         state = "playing" if self.playing else "paused"
         fps = self.fps if self.playing else None
-        self._readout.object = readout.readout_html(cols, state, fps, self.frames_drawn, self._scale())
+        with pn.io.hold():  # held: a text set outside a hold, then again inside one by the same callback (pause, then
+            # seek: a tap on the time slider during play), did not reach the page
+            self._readout.text = readout.readout_html(cols, state, fps, self.frames_drawn, self._scale())
+
+    @property
+    def readout_text(self) -> str:
+        """The readout as sent to the page (HTML)."""
+        return self._readout.text
 
     # ------------------------------------------------------------------ export
     def netcdf_bytes(self, slot: int = 0) -> io.BytesIO:
@@ -469,7 +477,8 @@ class Explorer(pn.viewable.Viewer):
             self._time_slider.param.watch(self._on_slider, "value_throttled")
             self._time_slider.param.watch(self._on_slider_move, "value")
             self._sync_slider()
-            info = pn.Column(self._url_alert, self._alert, self._explain, self._readout, min_width=360, max_width=520)
+            readout_pane = pn.pane.Bokeh(self._readout, sizing_mode="stretch_width")
+            info = pn.Column(self._url_alert, self._alert, self._explain, readout_pane, min_width=360, max_width=520)
             main, self._twin = layout.plots_view(self, info)
             # controls beside the plots, above them where the page (or a notebook's cell) is too narrow for both
             self._view = pn.FlexBox(

@@ -73,7 +73,7 @@ def test_builds_and_renders(explorer):
     values = explorer.readout_values()
     assert values["beads"] == 10 and values["flips"] == 0 and values["t"] == 0.0
     assert values["system"] == "walls"
-    assert '<span class="fs-time">0</span>' in explorer._readout.object
+    assert '<span class="fs-time">0</span>' in explorer.readout_text
 
 
 def test_changing_N_changes_the_shape(explorer):
@@ -85,7 +85,7 @@ def test_changing_N_changes_the_shape(explorer):
     assert not np.array_equal(x10, np.array(explorer.figures.beads[0].data["x"])[:10])
     explorer.N = 3
     assert beads_drawn(explorer) == 3
-    assert '<span class="fs-beads">3</span>' in explorer._readout.object
+    assert '<span class="fs-beads">3</span>' in explorer.readout_text
 
 
 def test_play_advances_time_and_streams_the_traces(explorer):
@@ -97,7 +97,7 @@ def test_play_advances_time_and_streams_the_traces(explorer):
     assert len(t) > 5 and np.all(np.diff(t) > 0) and t[-1] <= explorer.time + 1e-9
     explorer.stop()
     explorer.tick()
-    assert re.search(r't = <span class="fs-time">\d+', explorer._readout.object)
+    assert re.search(r't = <span class="fs-time">\d+', explorer.readout_text)
 
 
 def test_the_run_computes_in_its_own_thread_ahead_of_the_view(explorer):
@@ -181,7 +181,7 @@ def test_bad_z0_gives_an_alert_not_an_exception(explorer):
     explorer.start()  # nothing to play: no error, stays paused
     assert not explorer.playing
     explorer.tick()
-    assert "nan" not in explorer._readout.object.lower()
+    assert "nan" not in explorer.readout_text.lower()
     explorer.z0 = 10.0
     assert not explorer._alert.visible and len(explorer.runs) == 1 and beads_drawn(explorer) == 10
 
@@ -237,7 +237,7 @@ def test_wall_contact_is_a_clear_message(explorer):
     assert play_until(explorer, lambda: explorer._alert.visible, timeout=60)
     assert explorer._runs[0].sim.event is not None
     assert "wall contact" in explorer.message and not explorer.playing
-    assert "nan" not in explorer._readout.object.lower()
+    assert "nan" not in explorer.readout_text.lower()
     explorer.restart()  # and the app stays usable: the same fiber replays from its start
     assert not explorer._alert.visible and explorer.time == 0.0
 
@@ -273,7 +273,7 @@ def test_the_same_start_at_near_field_levels_flips_clear_of_the_wall(explorer, l
     assert play_until(explorer, lambda: run.done or explorer._flips_shown[0] >= 1, timeout=240)
     assert not run.done and run.sim.event is None
     assert len(explorer.figures.flips[0].data["t"]) >= 1
-    assert not explorer._alert.visible and "nan" not in explorer._readout.object.lower()
+    assert not explorer._alert.visible and "nan" not in explorer.readout_text.lower()
 
 
 def test_presets_set_parameters_and_explain(explorer):
@@ -381,7 +381,7 @@ def test_the_time_slider_moves_the_shown_state_back_and_forth(explorer):
     assert trace_t[-1] == 1000.0 and len(trace_t) == 11  # the samples 0, 100, …, 1000
     flips_before = int((ds["t_f"] <= 1000.0).sum())
     assert len(explorer.figures.flips[0].data["t"]) == flips_before
-    assert f'<span class="fs-time">{1000:g}</span>' in explorer._readout.object
+    assert f'<span class="fs-time">{1000:g}</span>' in explorer.readout_text
     release(slider, 15000.0)  # and forwards again, within what is computed
     assert explorer.time == 15000.0 and len(explorer.figures.flips[0].data["t"]) > flips_before
     assert np.allclose(shown_x_z(explorer), x_z(ds["positions"].sel(time=15000.0)))
@@ -511,7 +511,7 @@ def test_side_by_side_runs_both_systems(explorer):
     assert beads_drawn(explorer, 1) == 10
     assert len(doc.models) > alone + 30 and doc.get_model_by_id(explorer.figures.beads[1].id) is not None
     assert play_until(explorer, lambda: min(explorer._shown) > 100)
-    assert "no walls" in explorer._readout.object
+    assert "no walls" in explorer.readout_text
     explorer.side_by_side = False
     assert len(explorer.runs) == 1 and not explorer._twin.visible
     lines = len(explorer.figures.zm.renderers)
@@ -613,8 +613,11 @@ def test_session_destroyed_stops_callback_and_runs():
         run = ex._runs[0]
         assert run.watchers == 1
         assert session.document.session_destroyed_callbacks, "the explorer registers a session-destroyed callback"
-        with set_curdoc(session.document):
-            ex.start()
+        def play():  # as a click on Play does: with the session's document locked
+            with set_curdoc(session.document):
+                ex.start()
+
+        await session.with_document_locked(play)
         run.want(id(ex), 1e6, ex.speed)
         deadline = time.time() + 10
         while not run.alive and time.time() < deadline:
@@ -634,7 +637,7 @@ def test_never_shows_nan():
     assert fmt(float("nan")) == "–" and fmt(None) == "–" and fmt(float("inf"), 3, "s") == "–"
     assert fmt(1.23456, 3, "s") == "1.23 s"
     ex = Explorer()
-    html = ex._readout.object
+    html = ex.readout_text
     assert not re.search(r"\bnan\b", html, re.I)
     ex.close()
 
@@ -740,36 +743,6 @@ def test_the_notebook_explorer_inlines_panels_stylesheets():
     texts = {(DIST_DIR / u[len(CDN_DIST) :].split("?")[0]).read_text(encoding="utf-8") for u in linked}
     assert texts <= {s.css for s in inlined.values()}
     assert len([s for s in inlined.values() if s.css in texts]) == len(texts)  # one model per file
-    ex.close()
-
-
-def test_the_notebook_readouts_new_texts_keep_panels_stylesheets_local():
-    """Panel links the readout pane's stylesheets from its CDN again with a new text; the notebook explorer points
-    them at the installed files (data: URLs) before the change leaves, and Panel keeps them from then on."""
-    import base64
-
-    from bokeh.models import ImportedStyleSheet, UIElement
-    from panel.io.resources import CDN_DIST, DIST_DIR
-
-    from app import NotebookExplorer
-
-    ex = NotebookExplorer()
-    doc = Document()
-    root = ex.panel().get_root(doc)
-    doc.add_root(root)
-    (readout,) = [m for m in root.select({"type": UIElement}) if "fs-readout-pane" in m.css_classes]
-    ex._displays = [(doc, [readout])]  # as `_repr_mimebundle_` records a display
-
-    def urls():
-        return [s.url for s in readout.stylesheets if isinstance(s, ImportedStyleSheet)]
-
-    ex._readout.object = "<b>text from elsewhere</b>"  # what Panel sends with a new text, without the explorer
-    assert [u for u in urls() if u.startswith(CDN_DIST)]
-    for width in (100.0, 200.0):
-        ex.channel_um = width  # a new readout text (its physical units)
-        assert urls() and all(u.startswith("data:text/css;base64,") for u in urls()), urls()
-    css = {base64.b64decode(u.split(",", 1)[1]).decode("utf-8") for u in urls()}
-    assert (DIST_DIR / "css" / "loading.css").read_text(encoding="utf-8") in css
     ex.close()
 
 
