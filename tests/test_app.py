@@ -613,6 +613,7 @@ def test_session_destroyed_stops_callback_and_runs():
         run = ex._runs[0]
         assert run.watchers == 1
         assert session.document.session_destroyed_callbacks, "the explorer registers a session-destroyed callback"
+
         def play():  # as a click on Play does: with the session's document locked
             with set_curdoc(session.document):
                 ex.start()
