@@ -594,7 +594,7 @@ def test_session_destroyed_stops_callback_and_runs():
     from bokeh.application.handlers import FunctionHandler
     from bokeh.application.handlers.document_lifecycle import DocumentLifecycleHandler
     from bokeh.server.contexts import ApplicationContext
-    from tornado.httputil import HTTPServerRequest
+    from tornado.httputil import HTTPHeaders, HTTPServerRequest, RequestStartLine
     from tornado.ioloop import IOLoop
 
     made: list[Explorer] = []
@@ -608,7 +608,9 @@ def test_session_destroyed_stops_callback_and_runs():
         # as `panel serve` does: the app's handler and the one that calls the document's session-destroyed callbacks
         app = Application(FunctionHandler(build), DocumentLifecycleHandler())
         ctx = ApplicationContext(app, io_loop=IOLoop.current())
-        session = await ctx.create_session_if_needed("test-session", HTTPServerRequest(method="GET", uri="/app"))
+        start, headers = RequestStartLine("GET", "/app", "HTTP/1.1"), HTTPHeaders({"Host": "localhost"})
+        request = HTTPServerRequest(start_line=start, headers=headers)
+        session = await ctx.create_session_if_needed("test-session", request)
         ex = made[0]
         run = ex._runs[0]
         assert run.watchers == 1
