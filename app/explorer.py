@@ -106,7 +106,7 @@ class Explorer(pn.viewable.Viewer):
         self._url_alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
         # the readout, a few times a second: a plain Bokeh Div (a new text is one property; an HTML pane's new text
         # costs Panel's pane machinery 25 times as much, and brings stylesheets linked from its CDN)
-        self._readout = Div(text="", sizing_mode="stretch_width", css_classes=["fs-readout-pane"])
+        self._readout = Div(text="", sizing_mode="stretch_width")
         self._explain = pn.pane.Markdown(PRESETS[self.preset][1], sizing_mode="stretch_width")
         self.param.watch(self._on_model_change, list(MODEL_KEYS))
         self.param.watch(lambda e: self._apply_preset(play=True), ["preset"])
